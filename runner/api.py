@@ -1,0 +1,38 @@
+"""The Python API, mirroring the CLI: load a scenario, run it, get the trace and metrics, write them."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from runner import engine
+from runner.metrics import compute_metrics
+from runner.results import run_info, write_results
+from runner.scenario import Scenario, load_scenario
+from runner.trace import Trace
+
+
+@dataclass(frozen=True)
+class Result:
+    """A finished run: the scenario, its Trace, its metrics (as in metrics.json) and the wall time (s)."""
+
+    scenario: Scenario
+    trace: Trace
+    metrics: dict
+    wall_time: float
+
+    def write(self, out_root: str | Path = "videos") -> Path:
+        """Write the results folder `out_root/<name>/` and return its path."""
+        info = run_info(self.wall_time, self.scenario.duration)
+        return write_results(Path(out_root) / self.scenario.name, self.trace, self.metrics, info)
+
+
+def run(scenario: Scenario | str | Path) -> Result:
+    """Simulate a scenario (a loaded Scenario or the path of its YAML file)."""
+    if not isinstance(scenario, Scenario):
+        scenario = load_scenario(scenario)
+    start = time.perf_counter()
+    trace = engine.run(scenario)
+    wall = time.perf_counter() - start
+    return Result(scenario, trace, compute_metrics(trace), wall)

@@ -1,0 +1,82 @@
+"""Writing a run's results folder, all or nothing.
+
+Everything is written into a hidden staging folder beside the target and swapped in by renames
+when complete, so an interrupted run never leaves a half-written file or a mix of two runs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import shutil
+import sys
+from collections.abc import Callable
+from importlib.metadata import version
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from runner.trace import Trace
+
+
+def write_atomically(path: Path, write: Callable[[Path], None]) -> None:
+    """Call write(temporary path) and rename the result onto `path` once it returned."""
+    tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_results(out_dir: Path, trace: Trace, metrics: dict, run_info: dict) -> Path:
+    """Write the results folder `out_dir` (replacing an older one) and return it."""
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    staging = out_dir.with_name(f".{out_dir.name}.partial-{os.getpid()}")
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    try:
+        trace.write_csv(staging / "timeseries.csv")
+        trace.save_npz(staging / "trace.npz")
+        _write_json(staging / "metrics.json", metrics)
+        _write_json(staging / "run.json", run_info)
+        with open(staging / "scenario.resolved.yaml", "w", encoding="utf-8") as out:
+            yaml.safe_dump(trace.scenario, out, sort_keys=False)
+        _swap_in(staging, out_dir)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return out_dir
+
+
+def _swap_in(staging: Path, target: Path) -> None:
+    old = target.with_name(f".{target.name}.old-{os.getpid()}")
+    if target.exists():
+        os.replace(target, old)
+    os.replace(staging, target)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _write_json(path: Path, content: dict) -> None:
+    with open(path, "w", encoding="utf-8") as out:
+        json.dump(content, out, indent=2, sort_keys=True, allow_nan=False)
+        out.write("\n")
+
+
+def run_info(wall_time: float, simulated: float) -> dict:
+    """run.json: what varies between identical runs (time, machine, versions), kept out of metrics.json."""
+    return {
+        "wall_time_s": wall_time,
+        "simulated_time_s": simulated,
+        "real_time_factor": simulated / wall_time if wall_time > 0 else None,
+        "versions": {
+            "python": platform.python_version(),
+            "pybullet": version("pybullet"),
+            "numpy": np.__version__,
+            "runner": version("runner"),
+        },
+        "host": {"name": platform.node(), "platform": platform.platform(), "cpus": os.cpu_count()},
+        "argv": sys.argv,
+    }

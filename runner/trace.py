@@ -1,0 +1,83 @@
+"""The Trace: everything a run recorded, per robot and control tick, and its file formats.
+
+Metrics, plots and videos are computed from a Trace, never inside the loop, so any of them can be
+redone from `trace.npz` without simulating again.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: Columns recorded per robot and tick. Units: m, rad, s, m/s, rad/s; J in m^2 + rad^2.
+COLUMNS = (
+    "t",  # time of the tick, s
+    "x_ref", "y_ref", "theta_ref", "v_ref", "w_ref",  # reference pose and feed-forward (eqs 4-6)
+    "x", "y", "theta",  # ground truth (axle frame)
+    "x_est", "y_est", "theta_est",  # the pose the controller believed
+    "e1", "e2", "e3", "J", "g",  # eq 7, eq 17 and the gain used for this tick's command
+    "dJdt", "g_bound",  # eq 22 as used by eq 23; -1/+1 when eq 23 hit g_min/g_max
+    "v_cmd", "w_cmd",  # u1, u2 of eqs 9-10
+    "wl_cmd", "wr_cmd",  # wheel speeds sent to the motors after the speed limit, rad/s
+    "z", "qx", "qy", "qz", "qw",  # rest of the true 3-D pose, for replaying in a renderer
+)  # fmt: skip
+
+#: The columns of timeseries.csv, in order.
+CSV_COLUMNS = ("t", "robot") + COLUMNS[1:]
+
+
+@dataclass(frozen=True)
+class RobotTrace:
+    """One robot's record: `data[k, COLUMNS.index(name)]` is column `name` at tick k."""
+
+    name: str
+    data: np.ndarray  # shape (ticks, len(COLUMNS)), float64
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        return self.data[:, COLUMNS.index(column)]
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A whole run: the resolved scenario (as plain data) and each robot's record."""
+
+    scenario: dict
+    robots: tuple[RobotTrace, ...]
+
+    def robot(self, name: str) -> RobotTrace:
+        return next(r for r in self.robots if r.name == name)
+
+    def write_csv(self, path: Path) -> None:
+        """timeseries.csv: one row per control tick per robot, ordered by time then robot."""
+        rows = []
+        for index, robot in enumerate(self.robots):
+            for k in range(len(robot.data)):
+                rows.append((robot.data[k, 0], index, k))
+        rows.sort()
+        with open(path, "w", encoding="utf-8", newline="\n") as out:
+            out.write(",".join(CSV_COLUMNS) + "\n")
+            for _, index, k in rows:
+                robot = self.robots[index]
+                values = [repr(float(v)) for v in robot.data[k]]
+                out.write(",".join([values[0], robot.name, *values[1:]]) + "\n")
+
+    def save_npz(self, path: Path) -> None:
+        """trace.npz: every robot's array, the column names and the scenario, losslessly."""
+        arrays = {f"robot/{r.name}": r.data for r in self.robots}
+        meta = json.dumps(
+            {"scenario": self.scenario, "columns": COLUMNS, "robots": [r.name for r in self.robots]}
+        )
+        with open(path, "wb") as out:
+            np.savez_compressed(out, meta=np.array(meta), **arrays)
+
+    @classmethod
+    def load_npz(cls, path: Path) -> Trace:
+        with np.load(path) as npz:
+            meta = json.loads(str(npz["meta"]))
+            if tuple(meta["columns"]) != COLUMNS:
+                raise ValueError(f"{path}: recorded with other columns than this runner writes")
+            robots = tuple(RobotTrace(name, npz[f"robot/{name}"]) for name in meta["robots"])
+        return cls(meta["scenario"], robots)

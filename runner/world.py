@@ -1,0 +1,182 @@
+"""The PyBullet adapter: the only module of the simulation loop that talks to PyBullet.
+
+A `World` owns one DIRECT client (every call passes its id, so worlds can live side by side in one
+process). It loads the ground and URDF robots, and gives each robot a `SimRobot` handle that reads
+ground truth and drives the wheels through velocity motors with the URDF's torque limit.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pybullet_data
+
+from runner.bullet import pybullet
+from runner.control import Pose
+from runner.drive import DriveGeometry
+from runner.errors import RobotModelError
+
+
+def _quat_mul(a, b):
+    """Hamilton product of (x, y, z, w) quaternions, in double precision (PyBullet's is float32)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
+
+
+def _compose(frame, local):
+    """The pose `local` (position, quaternion), given in `frame`, expressed in frame's parent."""
+    (px, py, pz), q = frame
+    (lx, ly, lz), lq = local
+    rx, ry, rz, _ = _quat_mul(_quat_mul(q, (lx, ly, lz, 0.0)), (-q[0], -q[1], -q[2], q[3]))
+    return (px + rx, py + ry, pz + rz), _quat_mul(q, lq)
+
+
+def _invert(frame):
+    """The inverse of a rigid transform (position, quaternion)."""
+    (px, py, pz), (qx, qy, qz, qw) = frame
+    inv_q = (-qx, -qy, -qz, qw)
+    return _compose(((0.0, 0.0, 0.0), inv_q), ((-px, -py, -pz), (0.0, 0.0, 0.0, 1.0)))
+
+
+def yaw_of(quaternion) -> float:
+    """Heading (rad) of an (x, y, z, w) quaternion: rotation about the world z axis."""
+    qx, qy, qz, qw = quaternion
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+class SimRobot:
+    """One robot body in a World: ground truth out, wheel speed commands in.
+
+    The robot's pose is that of its axle frame: on the midpoint between the wheel centres, oriented
+    as the URDF base link. PyBullet reports the base's centre of mass instead; `_axle_in_base` is the
+    fixed transform between the two.
+    """
+
+    def __init__(self, client, body, joints, geometry, max_torque, axle_in_base):
+        self.client = client
+        self.body = body
+        self.joints: tuple[int, int] = joints
+        self.geometry: DriveGeometry = geometry
+        self.max_torque: tuple[float, float] = max_torque
+        self._axle_in_base = axle_in_base
+
+    def base_state(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        """Position (m) and orientation quaternion (x, y, z, w) of the axle frame in the world."""
+        base = pybullet.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        return _compose(base, self._axle_in_base)
+
+    def pose(self) -> Pose:
+        """True planar pose of the axle frame."""
+        (x, y, _), quat = self.base_state()
+        return Pose(x, y, yaw_of(quat))
+
+    def place(self, pose: Pose) -> None:
+        """Put the robot at rest at `pose`, its wheels touching a ground at z = 0."""
+        axle = (
+            (pose.x, pose.y, self.geometry.wheel_radius),
+            pybullet.getQuaternionFromEuler((0, 0, pose.theta)),
+        )
+        base = _compose(axle, _invert(self._axle_in_base))
+        pybullet.resetBasePositionAndOrientation(self.body, *base, physicsClientId=self.client)
+
+    def set_wheel_speeds(self, left: float, right: float) -> None:
+        """Velocity-motor targets in rad/s; the motors push with at most the URDF torque limit."""
+        pybullet.setJointMotorControlArray(
+            self.body,
+            self.joints,
+            pybullet.VELOCITY_CONTROL,
+            targetVelocities=(left, right),
+            forces=self.max_torque,
+            physicsClientId=self.client,
+        )
+
+
+class World:
+    """A headless PyBullet world stepping at `physics_hz` with a flat ground plane."""
+
+    def __init__(self, physics_hz: float, gravity: float = 9.81):
+        self.client = pybullet.connect(pybullet.DIRECT)
+        self.physics_hz = physics_hz
+        pybullet.setTimeStep(1.0 / physics_hz, physicsClientId=self.client)
+        pybullet.setGravity(0.0, 0.0, -gravity, physicsClientId=self.client)
+        self.ground = pybullet.loadURDF(
+            str(Path(pybullet_data.getDataPath()) / "plane.urdf"), physicsClientId=self.client
+        )
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self.client >= 0:
+            pybullet.disconnect(physicsClientId=self.client)
+            self.client = -1
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by n fixed steps."""
+        for _ in range(n):
+            pybullet.stepSimulation(physicsClientId=self.client)
+
+    def add_robot(self, urdf: str | Path, pose: Pose, left_joint: str, right_joint: str) -> SimRobot:
+        """Load a diff-drive URDF with its wheels on the ground at `pose`, geometry read from the model."""
+        c = self.client
+        try:
+            body = pybullet.loadURDF(
+                str(urdf),
+                flags=pybullet.URDF_USE_INERTIA_FROM_FILE | pybullet.URDF_USE_IMPLICIT_CYLINDER,
+                physicsClientId=c,
+            )
+        except pybullet.error as exc:
+            raise RobotModelError(f"{urdf}: PyBullet cannot load it ({exc})") from exc
+        joints = _joints_by_name(c, body)
+        wheels = []
+        for name in (left_joint, right_joint):
+            if name not in joints:
+                raise RobotModelError(f"{urdf}: no joint named {name!r} (joints: {', '.join(joints)})")
+            wheels.append(_wheel(c, body, joints[name], urdf, name))
+        (left, r_l, lim_l, tau_l, pos_l), (right, r_r, lim_r, tau_r, pos_r) = wheels
+        if not math.isclose(r_l, r_r, rel_tol=1e-6):
+            raise RobotModelError(f"{urdf}: wheel radii differ ({r_l} m and {r_r} m)")
+        geometry = DriveGeometry(
+            wheel_radius=r_l, track_width=math.dist(pos_l[:2], pos_r[:2]), max_wheel_speed=min(lim_l, lim_r)
+        )
+        # Loaded at the origin, the link frame is the world frame: the wheel centres are in link coordinates.
+        axle_in_link = tuple(0.5 * (a + b) for a, b in zip(pos_l, pos_r, strict=True)), (0.0, 0.0, 0.0, 1.0)
+        inertial_in_link = pybullet.getDynamicsInfo(body, -1, physicsClientId=c)[3:5]
+        axle_in_base = _compose(_invert(inertial_in_link), axle_in_link)
+        robot = SimRobot(c, body, (left, right), geometry, (tau_l, tau_r), axle_in_base)
+        robot.place(pose)
+        return robot
+
+
+def _joints_by_name(client: int, body: int) -> dict[str, int]:
+    return {
+        pybullet.getJointInfo(body, j, physicsClientId=client)[1].decode(): j
+        for j in range(pybullet.getNumJoints(body, physicsClientId=client))
+    }
+
+
+def _wheel(client: int, body: int, joint: int, urdf, name: str):
+    """(joint index, radius m, speed limit rad/s, torque limit N m, wheel centre in the world)."""
+    info = pybullet.getJointInfo(body, joint, physicsClientId=client)
+    if info[2] not in (pybullet.JOINT_REVOLUTE,):
+        raise RobotModelError(f"{urdf}: joint {name!r} is not continuous/revolute")
+    torque, speed = info[10], info[11]
+    if torque <= 0 or speed <= 0:
+        raise RobotModelError(f"{urdf}: joint {name!r} needs <limit effort=... velocity=...> above 0")
+    shapes = pybullet.getCollisionShapeData(body, joint, physicsClientId=client)
+    if len(shapes) != 1 or shapes[0][2] not in (pybullet.GEOM_SPHERE, pybullet.GEOM_CYLINDER):
+        raise RobotModelError(f"{urdf}: the link of joint {name!r} needs one sphere or cylinder collision")
+    geom, dims = shapes[0][2], shapes[0][3]
+    radius = dims[0] if geom == pybullet.GEOM_SPHERE else dims[1]
+    centre = pybullet.getLinkState(body, joint, physicsClientId=client)[4]
+    return joint, radius, speed, torque, centre
