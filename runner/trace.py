@@ -42,10 +42,15 @@ class RobotTrace:
 
 @dataclass(frozen=True)
 class Trace:
-    """A whole run: the resolved scenario (as plain data) and each robot's record."""
+    """A whole run: the resolved scenario (as plain data), each robot's record, and the events.
+
+    An event is a dict with at least `t` (s), `robot` (name), `kind` (e.g. "push") and `label`
+    (short text for overlays); where it acts in the world it has `x`, `y` (m).
+    """
 
     scenario: dict
     robots: tuple[RobotTrace, ...]
+    events: tuple[dict, ...] = ()
 
     def robot(self, name: str) -> RobotTrace:
         return next(r for r in self.robots if r.name == name)
@@ -68,7 +73,12 @@ class Trace:
         """trace.npz: every robot's array, the column names and the scenario, losslessly."""
         arrays = {f"robot/{r.name}": r.data for r in self.robots}
         meta = json.dumps(
-            {"scenario": self.scenario, "columns": COLUMNS, "robots": [r.name for r in self.robots]}
+            {
+                "scenario": self.scenario,
+                "columns": COLUMNS,
+                "robots": [r.name for r in self.robots],
+                "events": list(self.events),
+            }
         )
         with open(path, "wb") as out:
             np.savez_compressed(out, meta=np.array(meta), **arrays)
@@ -80,4 +90,4 @@ class Trace:
             if tuple(meta["columns"]) != COLUMNS:
                 raise ValueError(f"{path}: recorded with other columns than this runner writes")
             robots = tuple(RobotTrace(name, npz[f"robot/{name}"]) for name in meta["robots"])
-        return cls(meta["scenario"], robots)
+        return cls(meta["scenario"], robots, tuple(meta["events"]))
