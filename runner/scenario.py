@@ -99,7 +99,7 @@ def load_scenario(path: str | Path) -> Scenario:
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
-        problems = [_describe(data, err) for err in exc.errors()]
+        problems = [_describe(data, err, to_user) for err in exc.errors()]
     else:
         problems, scenario = _cross_check(scenario, source.path.parent)
     if problems:
@@ -157,12 +157,14 @@ def _cross_check(scenario: Scenario, base_dir: Path):
     return problems, scenario.model_copy(update={"robots": robots})
 
 
-def _describe(data, err: dict) -> tuple[Loc, str]:
+def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
     """The key path (into `data`) and the message of one pydantic error."""
     loc = _data_loc(data, err["loc"], keep_last=err["type"] == "missing")
     kind, ctx, got = err["type"], err.get("ctx", {}), err.get("input")
     if kind == "extra_forbidden":
-        allowed = _allowed_keys(data, loc[:-1])
+        mapping = loc[:-1]
+        # Keys the user writes elsewhere (the short form hoists `path:` out of `robot:`) are not offered.
+        allowed = [k for k in _allowed_keys(data, mapping) if to_user(mapping + (k,))[:-1] == to_user(mapping)]
         close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
         what = "unknown key" + (
             f"; did you mean {close[0]!r}?" if close else f" (allowed: {', '.join(allowed)})"

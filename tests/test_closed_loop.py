@@ -1,0 +1,80 @@
+"""Closed loop in PyBullet: the paper's paths converge from their initial offset; runs are deterministic."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import runner
+from runner.cli import main
+from runner.scenario import load_scenario
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def with_controller(scenario, **changes):
+    robot = scenario.robots[0]
+    controller = robot.controller.model_copy(update=changes)
+    return scenario.model_copy(update={"robots": [robot.model_copy(update={"controller": controller})]})
+
+
+@pytest.mark.parametrize("name", ["circle", "sine"])
+@pytest.mark.parametrize(
+    "controller", [{"adaptive": False, "g_init": 30.0}, {"adaptive": True, "g_init": 30.0, "mu": 0.3}]
+)
+def test_paper_paths_converge_from_the_initial_offset(name, controller):
+    scenario = with_controller(load_scenario(SCENARIOS / f"{name}.yaml"), **controller)
+    result = runner.run(scenario)
+    trace = result.trace.robots[0]
+    error = np.hypot(trace["x_ref"] - trace["x"], trace["y_ref"] - trace["y"])
+    assert error[0] > 0.3  # it does start off the path
+    assert np.max(error[trace["t"] >= 10.0]) < 0.02
+    g = trace["g"]
+    if controller["adaptive"]:
+        assert g[-1] != g[0]
+    else:
+        assert np.all(g == 30.0)
+
+
+def test_adaptive_gain_follows_the_telescoped_law_in_the_loop():
+    """Inside the real loop, g(k + 1) = g(0) + (mu / Ts)(J(0) - J(k)) (no bound is hit on the circle)."""
+    trace = runner.run(SCENARIOS / "circle.yaml").trace.robots[0]
+    J, g = trace["J"], trace["g"]
+    assert np.all(trace["g_bound"] == 0)
+    np.testing.assert_allclose(g[1:], 30.0 + (0.3 / 0.1) * (J[0] - J[:-1]), rtol=1e-12)
+
+
+def test_two_runs_write_byte_identical_metrics_and_timeseries(tmp_path):
+    scenario = SCENARIOS / "circle.yaml"
+    assert main([str(scenario), "--out", str(tmp_path / "a")]) == 0
+    assert main([str(scenario), "--out", str(tmp_path / "b")]) == 0
+    for name in ("metrics.json", "timeseries.csv", "scenario.resolved.yaml"):
+        first = (tmp_path / "a" / "circle" / name).read_bytes()
+        assert first == (tmp_path / "b" / "circle" / name).read_bytes(), name
+    metrics = json.loads((tmp_path / "a" / "circle" / "metrics.json").read_text())
+    assert set(metrics["robots"]["robot"]) >= {
+        "rms_position_error", "max_position_error", "final_position_error", "iae_position_error",
+        "rms_heading_error", "settling_time", "g_final", "g_min_seen", "g_max_seen", "g_settling_time",
+    }  # fmt: skip
+
+
+def test_outputs_are_complete_and_leave_no_temporary_files(tmp_path):
+    assert main([str(SCENARIOS / "sine.yaml"), "--out", str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sine"]
+    files = sorted(p.name for p in (tmp_path / "sine").iterdir())
+    assert files == ["metrics.json", "run.json", "scenario.resolved.yaml", "timeseries.csv", "trace.npz"]
+    header = (tmp_path / "sine" / "timeseries.csv").read_text().splitlines()[0].split(",")
+    required = [
+        *("t", "robot", "x_ref", "y_ref", "theta_ref", "v_ref", "w_ref", "x", "y", "theta"),
+        *("x_est", "y_est", "theta_est", "e1", "e2", "e3", "J", "g", "v_cmd", "w_cmd", "wl_cmd", "wr_cmd"),
+    ]
+    assert [column for column in header if column in required] == required  # all there, in this order
+    run = json.loads((tmp_path / "sine" / "run.json").read_text())
+    assert run["real_time_factor"] > 0 and "pybullet" in run["versions"]
+
+
+def test_wheel_commands_respect_the_speed_limit():
+    trace = runner.run(SCENARIOS / "circle.yaml").trace.robots[0]
+    assert np.max(np.abs(trace["wl_cmd"])) <= 20.0 and np.max(np.abs(trace["wr_cmd"])) <= 20.0
+    assert np.max(np.abs(trace["wr_cmd"])) == pytest.approx(20.0)  # the initial correction saturates

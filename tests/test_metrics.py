@@ -1,0 +1,34 @@
+"""Metrics from a Trace: definitions checked on synthetic records."""
+
+import numpy as np
+import pytest
+
+from runner.metrics import robot_metrics, settling_time
+from runner.trace import COLUMNS, RobotTrace
+
+
+def test_settling_time_is_the_start_of_the_final_inside_stretch():
+    t = np.arange(6) * 0.1
+    assert settling_time(t, np.array([0, 1, 0, 1, 1, 1], bool)) == pytest.approx(0.3)
+    assert settling_time(t, np.ones(6, bool)) == 0.0
+    assert settling_time(t, np.array([1, 1, 1, 1, 1, 0], bool)) is None
+
+
+def synthetic(error_x, g):
+    n = len(error_x)
+    data = np.zeros((n, len(COLUMNS)))
+    data[:, COLUMNS.index("t")] = np.arange(n) * 0.1
+    data[:, COLUMNS.index("x_ref")] = error_x
+    data[:, COLUMNS.index("g")] = g
+    return RobotTrace("r", data)
+
+
+def test_position_metrics():
+    m = robot_metrics(synthetic([0.3, 0.4, 0.01, 0.0], [30, 31, 32, 32]), 0.1, 0.02, 0.01)
+    assert m["rms_position_error"] == pytest.approx(np.sqrt((0.09 + 0.16 + 0.0001) / 4))
+    assert m["max_position_error"] == pytest.approx(0.4)
+    assert m["final_position_error"] == 0.0
+    assert m["iae_position_error"] == pytest.approx(0.071)
+    assert m["settling_time"] == pytest.approx(0.2)
+    assert (m["g_final"], m["g_min_seen"], m["g_max_seen"]) == (32.0, 30.0, 32.0)
+    assert m["g_settling_time"] == pytest.approx(0.2)  # 31 is outside 1 % of 32, 32 from t = 0.2 on

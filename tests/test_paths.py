@@ -1,0 +1,68 @@
+"""Reference paths: analytic derivatives against finite differences, and the feed-forward of eqs 4-6."""
+
+import math
+
+import pytest
+
+from runner.paths import Circle, FigureEight, Line, Sinusoid, feedforward
+
+PATHS = [
+    Circle(radius=1.3, speed=0.4, origin=(0.5, -1.0), start_angle=0.7),
+    Circle(radius=1.0, period=20.0, direction="cw"),
+    Sinusoid(amplitude=1.0, wavelength=6.0, speed=0.25, heading=0.4),
+    Line(speed=0.3, origin=(1.0, 2.0), heading=-2.0),
+    FigureEight(size=1.5, period=40.0, heading=1.0),
+]
+
+
+def world_state(path, t):
+    x, y, dx, dy, ddx, ddy = path.local(t)
+    c, s = math.cos(path.heading), math.sin(path.heading)
+    rot = lambda a, b: (c * a - s * b, s * a + c * b)  # noqa: E731
+    return (*rot(x, y), *rot(dx, dy), *rot(ddx, ddy))
+
+
+@pytest.mark.parametrize("path", PATHS, ids=lambda p: p.type)
+@pytest.mark.parametrize("t", [0.0, 3.3, 17.9])
+def test_derivatives_match_finite_differences(path, t):
+    h = 1e-5
+    before, now, after = (path.local(t + d) for d in (-h, 0.0, h))
+    for i in range(4):  # position -> velocity, velocity -> acceleration
+        assert now[i + 2] == pytest.approx((after[i] - before[i]) / (2 * h), abs=1e-6)
+
+
+@pytest.mark.parametrize("path", PATHS, ids=lambda p: p.type)
+def test_feedforward_heading_and_rates_follow_the_path(path):
+    h = 1e-5
+    ref, later = path.reference(5.0), path.reference(5.0 + h)
+    assert ref.theta == pytest.approx(math.atan2(ref.dy, ref.dx))
+    assert ref.v == pytest.approx(math.hypot(ref.dx, ref.dy))
+    assert ref.w == pytest.approx(math.remainder(later.theta - ref.theta, 2 * math.pi) / h, abs=1e-5)
+    assert (ref.x - path.origin[0], ref.y - path.origin[1]) == pytest.approx(world_state(path, 5.0)[:2])
+
+
+def test_circle_feedforward_is_speed_over_radius():
+    ref = Circle(radius=2.0, speed=0.5).reference(1.0)
+    assert (ref.v, ref.w) == pytest.approx((0.5, 0.25))
+    cw = Circle(radius=2.0, speed=0.5, direction="cw").reference(1.0)
+    assert cw.w == pytest.approx(-0.25)
+
+
+def test_reverse_driving_eqs_4_and_6_with_k_1():
+    forward = Circle(radius=1.0, speed=0.3).reference(2.0)
+    backward = Circle(radius=1.0, speed=0.3, reverse=True).reference(2.0)
+    assert backward.v == pytest.approx(-forward.v)
+    assert backward.w == pytest.approx(forward.w)
+    assert math.remainder(backward.theta - forward.theta - math.pi, 2 * math.pi) == pytest.approx(0.0)
+
+
+def test_feedforward_guards_standstill():
+    ref = feedforward(0.0, 0.0, 0.0, 0.0, 1.0, 1.0)
+    assert (ref.v, ref.w) == (0.0, 0.0)
+
+
+def test_circle_speed_and_period_agree_or_are_refused():
+    assert Circle(radius=1.0, period=20.0).speed == pytest.approx(2 * math.pi / 20.0)
+    assert Circle(radius=1.0, speed=0.5).period == pytest.approx(2 * math.pi / 0.5)
+    with pytest.raises(ValueError, match="not both"):
+        Circle(radius=1.0, speed=0.5, period=3.0)

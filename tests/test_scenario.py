@@ -1,0 +1,101 @@
+"""Scenario validation: exact one-line messages with file, line, column and key path; exit code 2."""
+
+import pytest
+
+from runner.cli import main
+from runner.errors import ScenarioError
+from runner.scenario import load_scenario
+
+VALID = """
+name: ok
+duration: 2
+robot:
+  initial_pose: {x: 0.5, y: 0.0, theta: 1.0}
+path:
+  type: circle
+  radius: 1.0
+  period: 20
+controller:
+  mu: 0.3
+"""
+
+
+def problems(path):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    return info.value.problems
+
+
+def test_short_form_becomes_one_robot_with_defaults(write_yaml):
+    scenario = load_scenario(write_yaml(VALID))
+    (robot,) = scenario.robots
+    assert robot.name == "robot" and robot.path.radius == 1.0 and robot.controller.mu == 0.3
+    assert robot.controller.g_init == 30.0 and robot.controller.Ts == 0.1
+    assert robot.urdf.endswith("diffbot.urdf")
+    assert scenario.steps_per_tick(robot) == 24
+
+
+def test_name_defaults_to_the_file_stem(write_yaml):
+    assert load_scenario(write_yaml(VALID.replace("name: ok\n", ""), "my_run.yaml")).name == "my_run"
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (("radius: 1.0", "radius: -1"), "s.yaml:7:3: path.radius: must be > 0.0 (got -1)"),
+        (("radius: 1.0", "raduis: 1.0"), "s.yaml:7:3: path.raduis: unknown key; did you mean 'radius'?"),
+        (
+            ("mu: 0.3", "mu: fast"),
+            "s.yaml:10:3: controller.mu: input should be a valid number, "
+            "unable to parse string as a number (got 'fast')",
+        ),
+        (
+            ("type: circle", "type: spiral"),
+            "s.yaml:5:1: path: unknown type 'spiral'; expected one of "
+            "'circle', 'sinusoid', 'line', 'figure_eight'",
+        ),
+        (("duration: 2", "duration: 0"), "s.yaml:2:1: duration: must be > 0.0 (got 0)"),
+        (("duration: 2\n", ""), "s.yaml:1:1: duration: required key is missing"),
+        (
+            ("mu: 0.3", "Ts: 0.11"),
+            "s.yaml:10:3: controller.Ts: must be a whole number of physics steps of "
+            "1/240 s (got 0.11 s = 26.4 steps)",
+        ),
+        (
+            ("  initial_pose", "  colour: red\n  initial_pose"),
+            "s.yaml:4:3: robot.colour: unknown key "
+            "(allowed: initial_pose, left_wheel_joint, name, right_wheel_joint, urdf)",
+        ),
+        (("period: 20", "period: 20\n  speed: 1"), "s.yaml:5:1: path: give speed or period, not both"),
+        (("mu: 0.3", "mu: 0.3\n  mu: 0.4"), "s.yaml:11:3: controller.mu: duplicate key"),
+    ],
+)
+def test_invalid_files_are_refused_with_exact_messages(write_yaml, change, message):
+    path = write_yaml(VALID.replace(*change))
+    assert problems(path) == [f"{path.parent}/{message}"]
+
+
+def test_yaml_syntax_errors_point_at_the_problem(write_yaml):
+    path = write_yaml(VALID.replace("radius: 1.0", "radius: [1.0"))
+    (line,) = problems(path)
+    assert line.startswith(f"{path}:8:") and "invalid YAML" in line
+
+
+def test_every_problem_is_reported_in_file_order(write_yaml):
+    text = VALID.replace("radius: 1.0", "radius: 0").replace("mu: 0.3", "mu: -1\n  zeta: 2")
+    found = problems(write_yaml(text))
+    assert [p.split(": ")[1] for p in found] == ["path.radius", "controller.mu", "controller.zeta"]
+
+
+def test_missing_urdf_is_reported_at_its_key(write_yaml):
+    (line,) = problems(write_yaml(VALID.replace("  initial_pose", "  urdf: nowhere.urdf\n  initial_pose")))
+    assert ":4:3: robot.urdf: no such file" in line
+
+
+def test_cli_prints_one_line_exits_2_and_writes_nothing(write_yaml, tmp_path, capsys):
+    path = write_yaml(VALID.replace("radius: 1.0", "radius: -1"))
+    out = tmp_path / "out"
+    assert main([str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "path.radius: must be > 0.0" in err[0]
+    assert not out.exists()
