@@ -1,9 +1,10 @@
 """The scenario schema, the single source of truth for what a YAML file may say, and its loader.
 
-`load_scenario(path)` reads the YAML (remembering line numbers), rewrites the one-robot short form
-into the `robots:` list, validates everything with pydantic, checks what needs several fields at once
-(the two clocks, the URDF files) and returns a frozen, fully resolved `Scenario`. Every problem found
-is reported at once, one line each: `FILE:LINE:COL: key.path: what is wrong`.
+`load_scenarios(path, overrides)` reads the YAML (remembering where each value was written), merges
+what it `extends`, applies `--set` overrides, expands the `matrix`, rewrites the one-robot short form
+into the `robots:` list, resolves file names against the file that wrote them, and validates every
+variant with pydantic into frozen, fully resolved `Scenario`s. Every problem found is reported at
+once, one line each: `FILE:LINE:COL: key.path: what is wrong`.
 """
 
 from __future__ import annotations
@@ -11,23 +12,51 @@ from __future__ import annotations
 import difflib
 import functools
 from pathlib import Path
-from typing import Annotated, Union
+from typing import Annotated, Any, Union
 
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, ValidationError, model_validator
+from pydantic import BeforeValidator, Field, PositiveFloat, ValidationError, field_validator, model_validator
 
 from runner.assets import BUNDLED_URDF
+from runner.compose import apply_overrides, expand_matrix, load_document
 from runner.control import ControllerConfig
+from runner.disturbances import DISTURBANCE_KINDS
 from runner.errors import ScenarioError
-from runner.paths import PATH_KINDS
-from runner.yamlsource import Loc, dotted, read_yaml
+from runner.estimation import ESTIMATORS, TruthConfig
+from runner.paths import PATH_KINDS, SpeedProfile
+from runner.schema_base import Strict
+from runner.sensors import SensorsConfig
+from runner.yamlsource import Loc, YamlSource, dotted
+
+_NAME = r"^[A-Za-z0-9_.=-]+$"
 
 PathSpec = Annotated[Union[tuple(PATH_KINDS.values())], Field(discriminator="type")]  # noqa: UP007
+EstimatorSpec = Annotated[
+    Union[tuple(config for config, _ in ESTIMATORS.values())],  # noqa: UP007
+    Field(discriminator="type"),
+    BeforeValidator(lambda value: {"type": value} if isinstance(value, str) else value),
+]
+DisturbanceSpec = Annotated[Union[tuple(DISTURBANCE_KINDS.values())], Field(discriminator="type")]  # noqa: UP007
 
+#: Named colours a robot may be given; robots without one take them in this order.
+COLORS = {
+    "orange": (0.90, 0.45, 0.10),
+    "blue": (0.15, 0.40, 0.85),
+    "green": (0.15, 0.65, 0.25),
+    "red": (0.85, 0.15, 0.15),
+    "purple": (0.55, 0.25, 0.75),
+    "cyan": (0.10, 0.70, 0.80),
+    "magenta": (0.85, 0.20, 0.60),
+    "yellow": (0.90, 0.80, 0.10),
+    "gray": (0.50, 0.50, 0.50),
+    "black": (0.05, 0.05, 0.05),
+}
+Color = Annotated[
+    tuple[float, float, float],
+    BeforeValidator(lambda value: COLORS.get(value, value) if isinstance(value, str) else value),
+]
 
-class Strict(BaseModel):
-    """Base of every schema model: unknown keys are errors, instances are frozen."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
+#: Keys whose string values are file names, resolved against the file that wrote them.
+FILE_KEYS = ("urdf", "file")
 
 
 class InitialPose(Strict):
@@ -39,25 +68,47 @@ class InitialPose(Strict):
 
 
 class RobotSpec(Strict):
-    """One robot: its model, where it starts, the path it follows and its controller."""
+    """One robot: its model, where it starts, what it follows, its controller, sensors and estimator."""
 
-    name: str = Field("robot", pattern=r"^[A-Za-z0-9_.-]+$")
-    urdf: str = Field(
-        str(BUNDLED_URDF),
-        description="URDF file, relative to the scenario file; default: the bundled diffbot",
-    )
+    name: str = Field("robot", pattern=_NAME)
+    color: Color | None = Field(None, description=f"RGB in 0..1 or one of {', '.join(COLORS)}")
+    urdf: str = Field(str(BUNDLED_URDF), description="URDF file, relative to the scenario file")
     left_wheel_joint: str = "left_wheel_joint"
     right_wheel_joint: str = "right_wheel_joint"
     initial_pose: InitialPose = InitialPose()
     path: PathSpec
+    speed_profile: SpeedProfile = SpeedProfile()
     controller: ControllerConfig = ControllerConfig()
+    sensors: SensorsConfig = SensorsConfig()
+    estimator: EstimatorSpec = TruthConfig()
+
+    @field_validator("urdf")
+    @classmethod
+    def _urdf_exists(cls, urdf: str) -> str:
+        if not Path(urdf).is_file():
+            raise ValueError(f"no such file {urdf!r}")
+        return urdf
+
+    @field_validator("color")
+    @classmethod
+    def _color_in_range(cls, color):
+        if color is not None and not all(0.0 <= c <= 1.0 for c in color):
+            raise ValueError(f"RGB components must be in 0..1 (got {list(color)})")
+        return color
+
+    @model_validator(mode="after")
+    def _profile_fits_the_path(self) -> RobotSpec:
+        problem = self.speed_profile.check(self.path.start_speed())
+        if problem:
+            raise ValueError(f"speed_profile: {problem}")
+        return self
 
 
 class MetricsConfig(Strict):
     """Thresholds the settling metrics use."""
 
     settle_tolerance: PositiveFloat = Field(
-        0.02, description="settling_time: the true position error stays below this, m"
+        0.02, description="settling_time and recovery times: the true position error stays below this, m"
     )
     g_settle_tolerance: PositiveFloat = Field(
         0.01, description="g_settling_time: g stays within this fraction of g_final"
@@ -65,60 +116,112 @@ class MetricsConfig(Strict):
 
 
 class Scenario(Strict):
-    """A whole scenario, resolved: every default written out, URDF paths absolute."""
+    """A whole scenario, resolved: every default written out, file paths absolute."""
 
-    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", description="names the output folder videos/<name>/")
-    seed: int = Field(0, ge=0)
+    name: str = Field(pattern=_NAME, description="names the output folder videos/<name>/")
+    seed: int = Field(0, ge=0, description="seeds every random stream of the run")
     duration: PositiveFloat = Field(description="simulated time, s")
     physics_hz: PositiveFloat = Field(240.0, description="physics steps per second")
     robots: list[RobotSpec] = Field(min_length=1)
+    disturbances: list[DisturbanceSpec] = Field(default_factory=list)
     metrics: MetricsConfig = MetricsConfig()
+    variant: dict[str, Any] = Field(default_factory=dict, description="set by matrix: this variant's values")
 
     @model_validator(mode="after")
-    def _unique_robot_names(self) -> Scenario:
+    def _names_agree(self) -> Scenario:
         names = [r.name for r in self.robots]
         if len(set(names)) != len(names):
             raise ValueError(f"robot names must be unique (got {names})")
+        for disturbance in self.disturbances:
+            robot = getattr(disturbance, "robot", None)
+            if robot is not None and robot not in names:
+                raise ValueError(f"a {disturbance.type} names robot {robot!r}, which is not one of {names}")
         return self
 
     def steps_per_tick(self, robot: RobotSpec) -> int:
         """Physics steps per control period of `robot` (a whole number, checked at load)."""
         return round(robot.controller.Ts * self.physics_hz)
 
+    def steps_per_sample(self, robot: RobotSpec, rate: float | None) -> int:
+        """Physics steps between two readings of a sensor at `rate` Hz (None: the control rate)."""
+        return self.steps_per_tick(robot) if rate is None else round(self.physics_hz / rate)
+
+    def color(self, index: int) -> tuple[float, float, float]:
+        """The colour of robot `index`: its own, or the palette's in order."""
+        own = self.robots[index].color
+        return own if own is not None else list(COLORS.values())[index % len(COLORS)]
+
 
 _SHORT_FORM = ("robot", "path", "controller")
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read, validate and resolve a scenario file; raises ScenarioError listing every problem."""
-    source = read_yaml(Path(path))
+def load_scenarios(path: str | Path, overrides: list[str] = ()) -> list[Scenario]:
+    """Read, compose, validate and resolve a scenario file: one Scenario per matrix variant.
+
+    Raises ScenarioError listing every problem of every variant, in file order.
+    """
+    source = load_document(Path(path))
     if not isinstance(source.data, dict):
-        raise ScenarioError([f"{source.where(())}: (top level): must be a mapping of keys"])
+        raise ScenarioError([f"{source.mark(())}: (top level): must be a mapping of keys"])
+    apply_overrides(source, list(overrides))
+    scenarios, problems = [], []
+    for variant, variant_source in expand_matrix(source):
+        scenario, found = _validate(variant_source, variant)
+        scenarios.append(scenario)
+        problems += [p for p in found if p not in problems]
+    if problems:
+        raise ScenarioError([text for _, text in sorted(problems)])
+    return scenarios
+
+
+def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
+    """Like load_scenarios, for a file without a matrix."""
+    scenarios = load_scenarios(path, overrides)
+    if len(scenarios) != 1:
+        raise ScenarioError([f"{path}: has {len(scenarios)} matrix variants: use load_scenarios"])
+    return scenarios[0]
+
+
+def _validate(source: YamlSource, variant: dict) -> tuple[Scenario | None, list]:
+    """Validate one variant; returns the Scenario (or None) and its problems as ((file, line, col), text)."""
     data, to_user = _expand_short_form(source.data)
     data.setdefault("name", source.path.stem)
+    data["variant"] = variant
+    _resolve_files(data, source, to_user, ())
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         problems = [_describe(data, err, to_user) for err in exc.errors()]
+        scenario = None
     else:
-        problems, scenario = _cross_check(scenario, source.path.parent)
-    if problems:
-        located = sorted((source.position(to_user(loc)), to_user(loc), msg) for loc, msg in problems)
-        raise ScenarioError(
-            [f"{source.path}:{line}:{col}: {dotted(loc)}: {msg}" for (line, col), loc, msg in located]
-        )
-    return scenario
+        problems = _cross_check(scenario)
+    located = []
+    for loc, msg in problems:
+        mark = source.mark(to_user(loc))
+        located.append(((mark.origin, mark.line, mark.column), f"{mark}: {dotted(to_user(loc))}: {msg}"))
+    return scenario, located
+
+
+def _resolve_files(node, source: YamlSource, to_user, loc: Loc) -> None:
+    """Make the file names under FILE_KEYS absolute, relative to the file that wrote each of them."""
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for key, value in list(items):
+        here = loc + (key,)
+        if key in FILE_KEYS and isinstance(value, str):
+            origin = Path(source.mark(to_user(here)).origin)
+            base = origin.parent if origin.is_file() else Path.cwd()
+            node[key] = str((base / value).resolve())
+        else:
+            _resolve_files(value, source, to_user, here)
 
 
 def _expand_short_form(data: dict):
     """Rewrite `robot:`/`path:`/`controller:` at the top level into a one-robot `robots:` list.
 
-    Returns the data and a function mapping a key path of the rewritten data back to the user's.
+    Returns a copy of the data and a function mapping a key path of it back to the user's.
     """
-    if not any(key in data for key in _SHORT_FORM):
-        return dict(data), lambda loc: loc
-    if "robots" in data:
-        # Leave both: validation reports the short-form keys as unknown next to `robots`.
+    if not any(key in data for key in _SHORT_FORM) or "robots" in data:
+        # With `robots` too, validation reports the short-form keys as unknown next to it.
         return dict(data), lambda loc: loc
     robot = data.get("robot", {})
     robot = dict(robot) if isinstance(robot, dict) else robot
@@ -136,25 +239,27 @@ def _expand_short_form(data: dict):
     return {**rest, "robots": [robot]}, to_user
 
 
-def _cross_check(scenario: Scenario, base_dir: Path):
-    """Checks that span fields: the control period against the physics step, and URDF files exist."""
-    problems, robots = [], []
+def _cross_check(scenario: Scenario) -> list[tuple[Loc, str]]:
+    """Checks that span fields: every clock must be a whole number of physics steps."""
+    problems = []
+    hz = scenario.physics_hz
     for i, robot in enumerate(scenario.robots):
-        ts = robot.controller.Ts
-        steps = ts * scenario.physics_hz
-        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps) or round(steps) < 1:
-            problems.append(
-                (
-                    ("robots", i, "controller", "Ts"),
-                    f"must be a whole number of physics steps of 1/{scenario.physics_hz:g} s "
-                    f"(got {ts:g} s = {steps:g} steps)",
+        clocks = [(("controller", "Ts"), robot.controller.Ts, "the control period")]
+        for name in ("encoders", "gyro", "fix"):
+            sensor = getattr(robot.sensors, name)
+            if sensor is not None and sensor.rate is not None:
+                clocks.append((("sensors", name, "rate"), 1.0 / sensor.rate, "the sample period"))
+        for loc, period, what in clocks:
+            steps = period * hz
+            if abs(steps - round(steps)) > 1e-6 * max(1.0, steps) or round(steps) < 1:
+                problems.append(
+                    (
+                        ("robots", i, *loc),
+                        f"{what} must be a whole number of physics steps of 1/{hz:g} s "
+                        f"(got {period:g} s = {steps:g} steps)",
+                    )
                 )
-            )
-        urdf = (base_dir / robot.urdf).resolve()
-        if not urdf.is_file():
-            problems.append((("robots", i, "urdf"), f"no such file {str(urdf)!r}"))
-        robots.append(robot.model_copy(update={"urdf": str(urdf)}))
-    return problems, scenario.model_copy(update={"robots": robots})
+    return problems
 
 
 def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
@@ -164,7 +269,9 @@ def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
     if kind == "extra_forbidden":
         mapping = loc[:-1]
         # Keys the user writes elsewhere (the short form hoists `path:` out of `robot:`) are not offered.
-        allowed = [k for k in _allowed_keys(data, mapping) if to_user(mapping + (k,))[:-1] == to_user(mapping)]
+        allowed = [
+            k for k in _allowed_keys(data, mapping) if to_user(mapping + (k,))[:-1] == to_user(mapping)
+        ]
         close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
         what = "unknown key" + (
             f"; did you mean {close[0]!r}?" if close else f" (allowed: {', '.join(allowed)})"

@@ -15,7 +15,7 @@ import pybullet_data
 from runner.bullet import pybullet
 from runner.control import Pose
 from runner.drive import DriveGeometry
-from runner.errors import RobotModelError
+from runner.errors import RobotModelError, SimulationError
 
 
 def _quat_mul(a, b):
@@ -65,7 +65,12 @@ class SimRobot:
         self.joints: tuple[int, int] = joints
         self.geometry: DriveGeometry = geometry
         self.max_torque: tuple[float, float] = max_torque
+        self.torque_limit = max_torque  # what the motors can do now (motor degradation lowers it)
+        self.speed_limit = (geometry.max_wheel_speed,) * 2
         self._axle_in_base = axle_in_base
+        self._wheel_friction = tuple(
+            pybullet.getDynamicsInfo(body, j, physicsClientId=client)[1] for j in joints
+        )
 
     def base_state(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
         """Position (m) and orientation quaternion (x, y, z, w) of the axle frame in the world."""
@@ -87,14 +92,72 @@ class SimRobot:
         pybullet.resetBasePositionAndOrientation(self.body, *base, physicsClientId=self.client)
 
     def set_wheel_speeds(self, left: float, right: float) -> None:
-        """Velocity-motor targets in rad/s; the motors push with at most the URDF torque limit."""
+        """Velocity-motor targets in rad/s, within the motors' present speed and torque limits."""
+        (limit_l, limit_r) = self.speed_limit
         pybullet.setJointMotorControlArray(
             self.body,
             self.joints,
             pybullet.VELOCITY_CONTROL,
-            targetVelocities=(left, right),
-            forces=self.max_torque,
+            targetVelocities=(min(max(left, -limit_l), limit_l), min(max(right, -limit_r), limit_r)),
+            forces=self.torque_limit,
             physicsClientId=self.client,
+        )
+
+    def wheel_angles(self) -> tuple[float, float]:
+        """True wheel joint angles (left, right), rad, unwrapped."""
+        states = pybullet.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        return states[0][0], states[1][0]
+
+    def yaw_rate(self) -> float:
+        """True angular velocity of the chassis about the world z axis, rad/s."""
+        return pybullet.getBaseVelocity(self.body, physicsClientId=self.client)[1][2]
+
+    def wheel_positions(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """World positions of the two wheel centres, m."""
+        return tuple(pybullet.getLinkState(self.body, j, physicsClientId=self.client)[4] for j in self.joints)
+
+    def apply_force(self, force, point) -> None:
+        """Apply `force` (N, world frame) during the next physics step at `point` (m, axle frame)."""
+        position, quat = self.base_state()
+        at, _ = _compose((position, quat), (point, (0.0, 0.0, 0.0, 1.0)))
+        pybullet.applyExternalForce(
+            self.body, -1, force, at, pybullet.WORLD_FRAME, physicsClientId=self.client
+        )
+
+    def add_base_mass(self, mass: float) -> None:
+        """Add `mass` (kg) to the base link, scaling its inertia with it."""
+        now = pybullet.getDynamicsInfo(self.body, -1, physicsClientId=self.client)
+        new_mass = now[0] + mass
+        if new_mass <= 0.0:
+            raise SimulationError(f"the base mass would become {new_mass:g} kg")
+        inertia = tuple(i * new_mass / now[0] for i in now[2])
+        pybullet.changeDynamics(
+            self.body, -1, mass=new_mass, localInertiaDiagonal=inertia, physicsClientId=self.client
+        )
+
+    def scale_motor_limits(self, wheel: str, torque_scale: float, speed_scale: float) -> None:
+        """Set the motors' limits to fractions of the URDF's, for the "left", "right" or "both" wheels."""
+        chosen = {"left": (0,), "right": (1,), "both": (0, 1)}[wheel]
+        torque, speed = list(self.torque_limit), list(self.speed_limit)
+        for i in chosen:
+            torque[i] = self.max_torque[i] * torque_scale
+            speed[i] = self.geometry.max_wheel_speed * speed_scale
+        self.torque_limit, self.speed_limit = tuple(torque), tuple(speed)
+
+    def set_wheel_friction(self, wheel: int, longitudinal: float | None, lateral: float | None) -> None:
+        """Give wheel 0 (left) or 1 (right) these ground friction coefficients; None restores the URDF's.
+
+        Bullet multiplies the wheel's and the ground's coefficients; the anisotropic scale along the
+        wheel's own axes (y is the axle) makes the lateral grip differ from the longitudinal one.
+        """
+        joint = self.joints[wheel]
+        if longitudinal is None:
+            base, scale = self._wheel_friction[wheel], (1.0, 1.0, 1.0)
+        else:
+            base = max(longitudinal, lateral, 1e-9)
+            scale = (longitudinal / base, lateral / base, longitudinal / base)
+        pybullet.changeDynamics(
+            self.body, joint, lateralFriction=base, anisotropicFriction=scale, physicsClientId=self.client
         )
 
 

@@ -1,9 +1,10 @@
-"""YAML loading that remembers where every key and item stands, for error messages that point at it."""
+"""YAML loading that remembers where every key and item came from, for errors that point at it."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import yaml
 
@@ -12,25 +13,31 @@ from runner.errors import ScenarioError
 Loc = tuple  # a key path: ("robots", 0, "path", "radius")
 
 
+class Mark(NamedTuple):
+    """Where a value was written: a file with 1-based line and column, or a command-line origin (line 0)."""
+
+    origin: str
+    line: int = 0
+    column: int = 0
+
+    def __str__(self) -> str:
+        return f"{self.origin}:{self.line}:{self.column}" if self.line else self.origin
+
+
 @dataclass
 class YamlSource:
-    """Plain data parsed from one YAML file, and the (line, column) of each key path in it (1-based)."""
+    """Plain data parsed from YAML, and the Mark of each key path in it."""
 
     path: Path
     data: object
-    marks: dict[Loc, tuple[int, int]] = field(default_factory=dict)
+    marks: dict[Loc, Mark] = field(default_factory=dict)
 
-    def position(self, loc: Loc) -> tuple[int, int]:
-        """(line, column) of the deepest known prefix of `loc`."""
+    def mark(self, loc: Loc) -> Mark:
+        """The Mark of the deepest known prefix of `loc`."""
         for n in range(len(loc), -1, -1):
             if loc[:n] in self.marks:
                 return self.marks[loc[:n]]
-        return 1, 1
-
-    def where(self, loc: Loc) -> str:
-        """`FILE:LINE:COL` of the deepest known prefix of `loc`."""
-        line, col = self.position(loc)
-        return f"{self.path}:{line}:{col}"
+        return Mark(str(self.path), 1, 1)
 
 
 def read_yaml(path: Path) -> YamlSource:
@@ -53,17 +60,20 @@ def read_yaml(path: Path) -> YamlSource:
         loader.dispose()
 
 
+def _mark(source: YamlSource, node: yaml.Node) -> Mark:
+    return Mark(str(source.path), node.start_mark.line + 1, node.start_mark.column + 1)
+
+
 def _build(loader: yaml.SafeLoader, node: yaml.Node, loc: Loc, source: YamlSource):
-    source.marks.setdefault(loc, (node.start_mark.line + 1, node.start_mark.column + 1))
+    source.marks.setdefault(loc, _mark(source, node))
     if isinstance(node, yaml.MappingNode):
         loader.flatten_mapping(node)  # resolves `<<: *anchor` merge keys
         out = {}
         for key_node, value_node in node.value:
             key = loader.construct_object(key_node, deep=True)
             if key in out:
-                line, col = key_node.start_mark.line + 1, key_node.start_mark.column + 1
-                raise ScenarioError([f"{source.path}:{line}:{col}: {dotted(loc + (key,))}: duplicate key"])
-            source.marks[loc + (key,)] = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
+                raise ScenarioError([f"{_mark(source, key_node)}: {dotted(loc + (key,))}: duplicate key"])
+            source.marks[loc + (key,)] = _mark(source, key_node)
             out[key] = _build(loader, value_node, loc + (key,), source)
         return out
     if isinstance(node, yaml.SequenceNode):
@@ -77,3 +87,21 @@ def dotted(loc: Loc) -> str:
     for seg in loc:
         out += f"[{seg}]" if isinstance(seg, int) else (f".{seg}" if out else str(seg))
     return out or "(top level)"
+
+
+def parse_dotted(key: str) -> Loc:
+    """ "robots[1].path.radius" -> ("robots", 1, "path", "radius"); raises ValueError if malformed."""
+    loc: list = []
+    for part in key.split("."):
+        name, _, rest = part.partition("[")
+        if not name and not loc:
+            raise ValueError(f"malformed key {key!r}")
+        if name:
+            loc.append(name)
+        while rest:
+            index, _, rest = rest.partition("]")
+            if not index.isdigit() or (rest and not rest.startswith("[")):
+                raise ValueError(f"malformed key {key!r}")
+            loc.append(int(index))
+            rest = rest[1:]
+    return tuple(loc)

@@ -52,19 +52,23 @@ def test_name_defaults_to_the_file_stem(write_yaml):
         (
             ("type: circle", "type: spiral"),
             "s.yaml:5:1: path: unknown type 'spiral'; expected one of "
-            "'circle', 'sinusoid', 'line', 'figure_eight'",
+            "'circle', 'sinusoid', 'line', 'figure_eight', 'waypoints'",
         ),
         (("duration: 2", "duration: 0"), "s.yaml:2:1: duration: must be > 0.0 (got 0)"),
         (("duration: 2\n", ""), "s.yaml:1:1: duration: required key is missing"),
         (
             ("mu: 0.3", "Ts: 0.11"),
-            "s.yaml:10:3: controller.Ts: must be a whole number of physics steps of "
+            "s.yaml:10:3: controller.Ts: the control period must be a whole number of physics steps of "
             "1/240 s (got 0.11 s = 26.4 steps)",
         ),
         (
             ("  initial_pose", "  colour: red\n  initial_pose"),
-            "s.yaml:4:3: robot.colour: unknown key "
-            "(allowed: initial_pose, left_wheel_joint, name, right_wheel_joint, urdf)",
+            "s.yaml:4:3: robot.colour: unknown key; did you mean 'color'?",
+        ),
+        (
+            ("  initial_pose", "  wibble: 1\n  initial_pose"),
+            "s.yaml:4:3: robot.wibble: unknown key (allowed: color, estimator, initial_pose, "
+            "left_wheel_joint, name, right_wheel_joint, sensors, speed_profile, urdf)",
         ),
         (("period: 20", "period: 20\n  speed: 1"), "s.yaml:5:1: path: give speed or period, not both"),
         (("mu: 0.3", "mu: 0.3\n  mu: 0.4"), "s.yaml:11:3: controller.mu: duplicate key"),
