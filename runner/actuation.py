@@ -38,6 +38,8 @@ class Actuator:
 
     def step(self, step: int) -> None:
         """Deliver what has arrived by `step`, filter it, and set the motors if their targets changed."""
+        if not self.in_flight and self.time_constant is None:
+            return
         while self.in_flight and self.in_flight[0][0] <= step:
             _, left, right = self.in_flight.popleft()
             self.command = (left, right)

@@ -1,6 +1,9 @@
-"""The two-rate loop: physics every 1/physics_hz, control every Ts per robot, zero-order hold between.
+"""The two-rate loop: physics every 1/physics_hz; sensors at their rates; control every Ts per robot.
 
-`run(scenario)` builds a World, puts the robots in it, and returns the Trace of every tick.
+`run(scenario)` builds a World, puts the robots in it, and returns the Trace of every control tick.
+Within one physics step the order is: disturbances act, each robot's sensors sample, a robot whose
+tick is due estimates, controls and sends its command, the link and motors advance, physics steps.
+Between ticks the command is held (zero-order hold).
 """
 
 from __future__ import annotations
@@ -9,44 +12,93 @@ import math
 
 import numpy as np
 
+from runner.actuation import Actuator
 from runner.control import AdaptiveController, Pose
 from runner.drive import wheel_speeds
 from runner.errors import SimulationError
-from runner.estimation import Measurements, TruthEstimator
+from runner.estimation import NO_COVARIANCE, Measurements, build_estimator
 from runner.scenario import RobotSpec, Scenario
+from runner.schedule import Schedule
+from runner.seeding import stream
+from runner.sensors import Encoders, Gyro, PositionFix
 from runner.trace import COLUMNS, RobotTrace, Trace
 from runner.world import SimRobot, World, yaw_of
 
 
 class Agent:
-    """One robot in the loop: sensing, estimation, control and its own record."""
+    """One robot in the loop: its sensors, estimator, controller, actuator and its record."""
 
-    def __init__(self, spec: RobotSpec, body: SimRobot, steps_per_tick: int, ticks: int):
+    def __init__(self, spec: RobotSpec, scenario: Scenario, body: SimRobot, ticks: int):
         self.spec = spec
         self.body = body
-        self.steps_per_tick = steps_per_tick
+        hz = scenario.physics_hz
+        self.steps_per_tick = scenario.steps_per_tick(spec)
+        start = spec.initial_pose
         self.controller = AdaptiveController(spec.controller)
-        self.estimator = TruthEstimator()
+        self.estimator = build_estimator(
+            spec.estimator, Pose(start.x, start.y, start.theta), body.geometry, spec.sensors
+        )
+        self.actuator = Actuator(body, stream(scenario.seed, spec.name, "link"), 1.0 / hz)
+        sensors, seed, period = spec.sensors, scenario.seed, 1.0 / hz
+        self.encoder_steps = scenario.steps_per_sample(spec, sensors.encoders.rate)
+        self.encoders = Encoders(
+            sensors.encoders, stream(seed, spec.name, "encoders"), self.encoder_steps * period
+        )
+        self.gyro, self.gyro_steps = None, 0
+        if sensors.gyro is not None:
+            self.gyro_steps = scenario.steps_per_sample(spec, sensors.gyro.rate)
+            self.gyro = Gyro(sensors.gyro, stream(seed, spec.name, "gyro"), self.gyro_steps * period)
+        self.fix, self.fix_steps = None, 0
+        if sensors.fix is not None:
+            self.fix_steps = scenario.steps_per_sample(spec, sensors.fix.rate)
+            self.fix = PositionFix(sensors.fix, stream(seed, spec.name, "fix"))
+        self.pending: list = []
+        self.latest = {"enc": (np.nan, np.nan), "gyro": np.nan}
         self.record = np.full((ticks, len(COLUMNS)), np.nan)
         self.tick_count = 0
 
-    def tick(self, t: float) -> None:
-        """Read the world, estimate, control, command the wheels (held until the next tick), record."""
+    def sense(self, step: int, t: float) -> None:
+        """Sample the sensors due at this physics step; their readings wait for the next tick."""
+        if step % self.encoder_steps == 0:
+            reading = self.encoders.read(t, self.body.wheel_angles())
+            self.pending.append(reading)
+            self.latest["enc"] = (reading.left, reading.right)
+        if self.gyro is not None and step % self.gyro_steps == 0:
+            reading = self.gyro.read(t, self.body.yaw_rate())
+            self.pending.append(reading)
+            self.latest["gyro"] = reading.rate
+        if self.fix is not None:
+            if step % self.fix_steps == 0:
+                (x, y, _), _ = self.body.base_state()
+                self.fix.measure(t, x, y)
+            self.pending.extend(self.fix.deliver(t))
+
+    def tick(self, step: int, t: float, schedule: Schedule) -> None:
+        """Estimate from the pending readings, control, send the command, record the tick."""
         (x, y, z), quat = self.body.base_state()
         truth = Pose(x, y, yaw_of(quat))
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(truth.theta)):
             raise SimulationError(f"robot {self.spec.name!r}: non-finite pose at t = {t:.3f} s")
-        believed = self.estimator.update(Measurements(t, truth))
-        ref = self.spec.path.reference(t)
+        schedule.on_tick(self, step, t, x, y)
+        readings, self.pending = self.pending, []
+        believed = self.estimator.update(Measurements(t, truth, readings))
+        ref = self.spec.path.reference(t, self.spec.speed_profile)
         out = self.controller.step(ref, believed)
         left, right = wheel_speeds(out.v, out.w, self.body.geometry)
-        self.body.set_wheel_speeds(left, right)
+        dropped = self.actuator.send(step, left, right)
+        self.actuator.step(step)
+        fixes = [r for r in readings if hasattr(r, "t_measured")]
+        fix = (fixes[-1].x, fixes[-1].y, fixes[-1].t_measured) if fixes else (np.nan,) * 3
+        cov = self.estimator.covariance if self.estimator.covariance is not None else NO_COVARIANCE
         self.record[self.tick_count] = (
             t, ref.x, ref.y, ref.theta, ref.v, ref.w,
             x, y, truth.theta,
             believed.x, believed.y, believed.theta,
+            cov[0, 0], cov[0, 1], cov[1, 1], cov[2, 2],
             out.e1, out.e2, out.e3, out.J, out.g, out.dJdt, out.g_bound,
-            out.v, out.w, left, right,
+            out.v, out.w, left, right, float(dropped), *self.actuator.applied,
+            *self.latest["enc"], self.latest["gyro"], *fix,
+            *self.body.wheel_angles(),
             z, *quat,
         )  # fmt: skip
         self.tick_count += 1
@@ -55,22 +107,27 @@ class Agent:
 def run(scenario: Scenario) -> Trace:
     """Simulate `scenario` and return its Trace. Deterministic: same scenario, same Trace, bit for bit."""
     physics_steps = round(scenario.duration * scenario.physics_hz)
+    events: list[dict] = []
     with World(scenario.physics_hz) as world:
         agents = []
         for spec in scenario.robots:
-            start = spec.initial_pose
-            body = world.add_robot(
-                spec.urdf, Pose(start.x, start.y, start.theta), spec.left_wheel_joint, spec.right_wheel_joint
-            )
-            steps = scenario.steps_per_tick(spec)
-            agents.append(Agent(spec, body, steps, math.ceil(physics_steps / steps)))
+            start = Pose(spec.initial_pose.x, spec.initial_pose.y, spec.initial_pose.theta)
+            body = world.add_robot(spec.urdf, start, spec.left_wheel_joint, spec.right_wheel_joint)
+            ticks = math.ceil(physics_steps / scenario.steps_per_tick(spec))
+            agents.append(Agent(spec, scenario, body, ticks))
+        schedule = Schedule(scenario.disturbances, agents, world, events)
         for step in range(physics_steps):
             t = step / scenario.physics_hz
+            schedule.before_step(step, t)
             for agent in agents:
+                agent.sense(step, t)
                 if step % agent.steps_per_tick == 0:
-                    agent.tick(t)
+                    agent.tick(step, t, schedule)
+                else:
+                    agent.actuator.step(step)
             world.step()
     return Trace(
         scenario.model_dump(mode="json"),
         tuple(RobotTrace(a.spec.name, a.record) for a in agents),
+        tuple(events),
     )

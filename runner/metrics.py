@@ -9,6 +9,16 @@ Per robot, all from the true pose against the reference (SI units):
 - g_final, g_min_seen, g_max_seen: the gain used for the last command, and its extremes
 - g_settling_time (s): the first tick time after which g stays within `metrics.g_settle_tolerance`
   (default 1 %) of g_final; g_bound_hits: ticks at which eq 23 was clipped to g_min or g_max
+- estimation (the believed pose against the truth): rms_estimation_error, final_estimation_error (m),
+  final_heading_estimation_error (rad); for odometry, the final values are its drift
+- disturbances: for each one that started on the robot, its time, label, the peak position error
+  from its start to the next disturbance's start (or the end), and the recovery time: from its start
+  until the position error is back below `metrics.settle_tolerance` for good within that stretch
+  (0 if it never left; null if it did not come back)
+- commands_dropped: ticks whose command the control link lost
+
+Scenario-wide: min_robot_distance (m), the smallest distance between two robots' axle midpoints
+over the common ticks (null with one robot).
 """
 
 from __future__ import annotations
@@ -30,6 +40,13 @@ UNITS = {
     "g_max_seen": "1",
     "g_settling_time": "s",
     "g_bound_hits": "ticks",
+    "rms_estimation_error": "m",
+    "final_estimation_error": "m",
+    "final_heading_estimation_error": "rad",
+    "commands_dropped": "ticks",
+    "peak_position_error": "m",
+    "recovery_time": "s",
+    "min_robot_distance": "m",
 }
 
 
@@ -41,7 +58,9 @@ def settling_time(t: np.ndarray, inside: np.ndarray) -> float | None:
     return float(t[0] if len(outside) == 0 else t[outside[-1] + 1])
 
 
-def robot_metrics(robot: RobotTrace, ts: float, settle_tolerance: float, g_tolerance: float) -> dict:
+def robot_metrics(
+    robot: RobotTrace, ts: float, settle_tolerance: float, g_tolerance: float, events: list[dict] = ()
+) -> dict:
     """The metrics of one robot (see the module docstring for definitions)."""
     t = robot["t"]
     position_error = np.hypot(robot["x_ref"] - robot["x"], robot["y_ref"] - robot["y"])
@@ -59,7 +78,54 @@ def robot_metrics(robot: RobotTrace, ts: float, settle_tolerance: float, g_toler
         "g_max_seen": float(np.max(g)),
         "g_settling_time": settling_time(t, np.abs(g - g[-1]) <= g_tolerance * abs(g[-1])),
         "g_bound_hits": int(np.count_nonzero(robot["g_bound"])),
+        **estimation_metrics(robot),
+        "commands_dropped": int(np.nansum(robot["cmd_dropped"])),
+        "disturbances": disturbance_metrics(t, position_error, settle_tolerance, events),
     }
+
+
+def estimation_metrics(robot: RobotTrace) -> dict:
+    """How far the believed pose was from the truth."""
+    error = np.hypot(robot["x_est"] - robot["x"], robot["y_est"] - robot["y"])
+    heading = wrap_angle(robot["theta_est"] - robot["theta"])
+    return {
+        "rms_estimation_error": float(np.sqrt(np.mean(error**2))),
+        "final_estimation_error": float(error[-1]),
+        "final_heading_estimation_error": float(abs(heading[-1])),
+    }
+
+
+def disturbance_metrics(t: np.ndarray, error: np.ndarray, tolerance: float, events: list[dict]) -> list[dict]:
+    """Peak error and recovery time after each disturbance start (events of one robot, in time order)."""
+    starts = [e for e in events if e["phase"] == "start"]
+    out = []
+    for i, event in enumerate(starts):
+        end = starts[i + 1]["t"] if i + 1 < len(starts) else np.inf
+        stretch = (t >= event["t"]) & (t < end)
+        if not np.any(stretch):
+            continue
+        settled = settling_time(t[stretch], error[stretch] < tolerance)
+        out.append(
+            {
+                "t": event["t"],
+                "kind": event["kind"],
+                "label": event["label"],
+                "peak_position_error": float(np.max(error[stretch])),
+                "recovery_time": None if settled is None else max(0.0, settled - event["t"]),
+            }
+        )
+    return out
+
+
+def min_robot_distance(trace: Trace) -> float | None:
+    """Smallest distance between any two robots over the ticks they share (None with one robot)."""
+    best = None
+    for i, a in enumerate(trace.robots):
+        for b in trace.robots[i + 1 :]:
+            _, ia, ib = np.intersect1d(np.round(a["t"], 9), np.round(b["t"], 9), return_indices=True)
+            d = float(np.min(np.hypot(a["x"][ia] - b["x"][ib], a["y"][ia] - b["y"][ib])))
+            best = d if best is None else min(best, d)
+    return best
 
 
 def compute_metrics(trace: Trace) -> dict:
@@ -75,7 +141,9 @@ def compute_metrics(trace: Trace) -> dict:
                 specs[robot.name]["controller"]["Ts"],
                 config["settle_tolerance"],
                 config["g_settle_tolerance"],
+                [e for e in trace.events if e["robot"] == robot.name],
             )
             for robot in trace.robots
         },
+        "min_robot_distance": min_robot_distance(trace),
     }

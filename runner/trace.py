@@ -12,16 +12,24 @@ from pathlib import Path
 
 import numpy as np
 
-#: Columns recorded per robot and tick. Units: m, rad, s, m/s, rad/s; J in m^2 + rad^2.
+#: Columns recorded per robot and control tick. Units: m, rad, s, m/s, rad/s; J in m^2 + rad^2.
+#: NaN where a value does not exist (no gyro, no fix this tick, an estimator without covariance).
 COLUMNS = (
     "t",  # time of the tick, s
     "x_ref", "y_ref", "theta_ref", "v_ref", "w_ref",  # reference pose and feed-forward (eqs 4-6)
     "x", "y", "theta",  # ground truth (axle frame)
     "x_est", "y_est", "theta_est",  # the pose the controller believed
+    "P_xx", "P_xy", "P_yy", "P_tt",  # the estimator's covariance of it, m^2 and rad^2
     "e1", "e2", "e3", "J", "g",  # eq 7, eq 17 and the gain used for this tick's command
     "dJdt", "g_bound",  # eq 22 as used by eq 23; -1/+1 when eq 23 hit g_min/g_max
     "v_cmd", "w_cmd",  # u1, u2 of eqs 9-10
-    "wl_cmd", "wr_cmd",  # wheel speeds sent to the motors after the speed limit, rad/s
+    "wl_cmd", "wr_cmd",  # wheel speeds sent after the controller's wheel-speed limit, rad/s
+    "cmd_dropped",  # 1 when the control link lost this tick's command
+    "wl_motor", "wr_motor",  # the motor targets in force (after link, lag, motor limits), rad/s
+    "enc_l", "enc_r",  # latest encoder counts
+    "gyro",  # latest gyro reading, rad/s
+    "fix_x", "fix_y", "fix_t",  # latest position fix delivered since the previous tick, and when it was taken
+    "phi_l", "phi_r",  # true wheel angles, rad
     "z", "qx", "qy", "qz", "qw",  # rest of the true 3-D pose, for replaying in a renderer
 )  # fmt: skip
 
