@@ -10,16 +10,15 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, model_validator
+from pydantic import Field, PositiveFloat, ValidationInfo, field_validator, model_validator
 
 from runner.geometry import wrap_angle
 from runner.paths import Reference
+from runner.schema_base import Strict, check_whole_physics_steps
 
 
-class ControllerConfig(BaseModel):
+class ControllerConfig(Strict):
     """Controller options as a scenario gives them."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     adaptive: bool = Field(True, description="adapt g by eq 23; false keeps g = g_init")
     g_init: PositiveFloat = Field(30.0, description="initial gain g(0), eq 15-16")
@@ -32,6 +31,12 @@ class ControllerConfig(BaseModel):
         description="dJ/dt of eq 22: (J(k) - J(k-1)) / Ts, or eq 22 with the commanded velocity",
     )
     Ts: PositiveFloat = Field(0.1, description="control period, s")
+
+    @field_validator("Ts")
+    @classmethod
+    def _whole_steps(cls, ts: float, info: ValidationInfo) -> float:
+        check_whole_physics_steps(ts, info, "the control period")
+        return ts
 
     @model_validator(mode="after")
     def _bounds_hold_g_init(self) -> ControllerConfig:

@@ -28,6 +28,7 @@ from runner.sensors import SensorsConfig
 from runner.yamlsource import Loc, YamlSource, dotted
 
 _NAME = r"^[A-Za-z0-9_.=-]+$"
+PHYSICS_HZ = 240.0
 
 PathSpec = Annotated[Union[tuple(PATH_KINDS.values())], Field(discriminator="type")]  # noqa: UP007
 EstimatorSpec = Annotated[
@@ -121,7 +122,7 @@ class Scenario(Strict):
     name: str = Field(pattern=_NAME, description="names the output folder videos/<name>/")
     seed: int = Field(0, ge=0, description="seeds every random stream of the run")
     duration: PositiveFloat = Field(description="simulated time, s")
-    physics_hz: PositiveFloat = Field(240.0, description="physics steps per second")
+    physics_hz: PositiveFloat = Field(PHYSICS_HZ, description="physics steps per second")
     robots: list[RobotSpec] = Field(min_length=1)
     disturbances: list[DisturbanceSpec] = Field(default_factory=list)
     metrics: MetricsConfig = MetricsConfig()
@@ -189,17 +190,14 @@ def _validate(source: YamlSource, variant: dict) -> tuple[Scenario | None, list]
     data["variant"] = variant
     _resolve_files(data, source, to_user, ())
     try:
-        scenario = Scenario.model_validate(data)
+        return Scenario.model_validate(data, context={"physics_hz": data.get("physics_hz", PHYSICS_HZ)}), []
     except ValidationError as exc:
         problems = [_describe(data, err, to_user) for err in exc.errors()]
-        scenario = None
-    else:
-        problems = _cross_check(scenario)
     located = []
     for loc, msg in problems:
         mark = source.mark(to_user(loc))
         located.append(((mark.origin, mark.line, mark.column), f"{mark}: {dotted(to_user(loc))}: {msg}"))
-    return scenario, located
+    return None, located
 
 
 def _resolve_files(node, source: YamlSource, to_user, loc: Loc) -> None:
@@ -237,29 +235,6 @@ def _expand_short_form(data: dict):
         return ("robot",) + loc[2:]
 
     return {**rest, "robots": [robot]}, to_user
-
-
-def _cross_check(scenario: Scenario) -> list[tuple[Loc, str]]:
-    """Checks that span fields: every clock must be a whole number of physics steps."""
-    problems = []
-    hz = scenario.physics_hz
-    for i, robot in enumerate(scenario.robots):
-        clocks = [(("controller", "Ts"), robot.controller.Ts, "the control period")]
-        for name in ("encoders", "gyro", "fix"):
-            sensor = getattr(robot.sensors, name)
-            if sensor is not None and sensor.rate is not None:
-                clocks.append((("sensors", name, "rate"), 1.0 / sensor.rate, "the sample period"))
-        for loc, period, what in clocks:
-            steps = period * hz
-            if abs(steps - round(steps)) > 1e-6 * max(1.0, steps) or round(steps) < 1:
-                problems.append(
-                    (
-                        ("robots", i, *loc),
-                        f"{what} must be a whole number of physics steps of 1/{hz:g} s "
-                        f"(got {period:g} s = {steps:g} steps)",
-                    )
-                )
-    return problems
 
 
 def _describe(data, err: dict, to_user) -> tuple[Loc, str]:

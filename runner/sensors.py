@@ -11,12 +11,25 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import Field, PositiveFloat, PositiveInt, model_validator
+from pydantic import Field, PositiveFloat, PositiveInt, ValidationInfo, field_validator, model_validator
 
-from runner.schema_base import Strict
+from runner.schema_base import Strict, check_whole_physics_steps
 
 
-class EncoderConfig(Strict):
+class Sampled(Strict):
+    """A sensor read at its own rate, which must give a whole number of physics steps per sample."""
+
+    rate: PositiveFloat | None = Field(None, description="readings per second, Hz; default: the control rate")
+
+    @field_validator("rate")
+    @classmethod
+    def _whole_steps(cls, rate: float | None, info: ValidationInfo) -> float | None:
+        if rate is not None:
+            check_whole_physics_steps(1.0 / rate, info, "the sample period")
+        return rate
+
+
+class EncoderConfig(Sampled):
     """Quadrature wheel encoders and the odometry model's calibration errors."""
 
     ticks_per_rev: PositiveInt = Field(1024, description="counts per wheel revolution (quantisation)")
@@ -35,19 +48,17 @@ class EncoderConfig(Strict):
     track_width_error: float = Field(
         0.0, gt=-0.5, lt=0.5, description="relative error of the track width the odometry model uses"
     )
-    rate: PositiveFloat | None = Field(None, description="readings per second, Hz; default: the control rate")
 
 
-class GyroConfig(Strict):
+class GyroConfig(Sampled):
     """A yaw-rate gyro."""
 
-    rate: PositiveFloat | None = Field(None, description="readings per second, Hz; default: the control rate")
     noise: float = Field(0.0, ge=0.0, description="white noise on each reading, std dev in rad/s")
     bias: float = Field(0.0, description="constant bias, rad/s")
     bias_walk: float = Field(0.0, ge=0.0, description="bias random walk, rad/s/sqrt(s)")
 
 
-class FixConfig(Strict):
+class FixConfig(Sampled):
     """Absolute position fixes (an overhead camera or beacons) of the axle midpoint."""
 
     rate: PositiveFloat = Field(1.0, description="fixes per second, Hz")

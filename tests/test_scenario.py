@@ -1,5 +1,7 @@
 """Scenario validation: exact one-line messages with file, line, column and key path; exit code 2."""
 
+import json
+
 import pytest
 
 from runner.cli import main
@@ -103,3 +105,45 @@ def test_cli_prints_one_line_exits_2_and_writes_nothing(write_yaml, tmp_path, ca
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "path.radius: must be > 0.0" in err[0]
     assert not out.exists()
+
+
+def test_every_error_of_a_multi_robot_file_at_once_with_its_column(write_yaml):
+    text = """
+duration: 5
+robots:
+  - name: a
+    path: {type: line}
+  - name: b
+    path: {type: line}
+    sensors:
+      encoders: {ticks_per_rev: -5, scale_eror: [0, 0]}
+      gyro: {rate: 7}
+    estimator: odometri
+"""
+    path = write_yaml(text)
+    assert problems(path) == [
+        f"{path}:8:18: robots[1].sensors.encoders.ticks_per_rev: must be > 0 (got -5)",
+        f"{path}:8:37: robots[1].sensors.encoders.scale_eror: unknown key; did you mean 'scale_error'?",
+        f"{path}:9:14: robots[1].sensors.gyro.rate: the sample period must be a whole number of physics "
+        "steps of 1/240 s (got 0.142857 s = 34.2857 steps)",
+        f"{path}:10:5: robots[1].estimator: unknown type 'odometri'; expected one of 'truth', 'odometry'",
+    ]
+
+
+def test_sensor_rates_must_divide_the_physics_rate(write_yaml):
+    path = write_yaml(VALID.replace("  initial_pose", "  sensors: {gyro: {rate: 7}}\n  initial_pose"))
+    assert problems(path) == [
+        f"{path}:4:20: robot.sensors.gyro.rate: the sample period must be a whole number of physics steps "
+        "of 1/240 s (got 0.142857 s = 34.2857 steps)"
+    ]
+
+
+def test_lint_and_schema_commands(write_yaml, capsys):
+    good, bad = write_yaml(VALID, "good.yaml"), write_yaml(VALID.replace("mu: 0.3", "mu: x"), "bad.yaml")
+    assert main(["lint", str(good)]) == 0
+    assert capsys.readouterr().out.strip() == f"{good}: ok"
+    assert main(["lint", str(good), str(bad)]) == 2
+    assert "controller.mu" in capsys.readouterr().err
+    assert main(["schema"]) == 0
+    schema = json.loads(capsys.readouterr().out)
+    assert {"robots", "disturbances", "duration"} <= set(schema["properties"])
