@@ -147,10 +147,14 @@ class Scenario(Strict):
         """Physics steps between two readings of a sensor at `rate` Hz (None: the control rate)."""
         return self.steps_per_tick(robot) if rate is None else round(self.physics_hz / rate)
 
-    def color(self, index: int) -> tuple[float, float, float]:
-        """The colour of robot `index`: its own, or the palette's in order."""
-        own = self.robots[index].color
-        return own if own is not None else list(COLORS.values())[index % len(COLORS)]
+    def with_colors(self) -> Scenario:
+        """This scenario with every robot's colour written out: its own, or the palette's in order."""
+        palette = list(COLORS.values())
+        robots = [
+            r if r.color is not None else r.model_copy(update={"color": palette[i % len(palette)]})
+            for i, r in enumerate(self.robots)
+        ]
+        return self.model_copy(update={"robots": robots})
 
 
 _SHORT_FORM = ("robot", "path", "controller")
@@ -190,7 +194,8 @@ def _validate(source: YamlSource, variant: dict) -> tuple[Scenario | None, list]
     data["variant"] = variant
     _resolve_files(data, source, to_user, ())
     try:
-        return Scenario.model_validate(data, context={"physics_hz": data.get("physics_hz", PHYSICS_HZ)}), []
+        scenario = Scenario.model_validate(data, context={"physics_hz": data.get("physics_hz", PHYSICS_HZ)})
+        return scenario.with_colors(), []
     except ValidationError as exc:
         problems = [_describe(data, err, to_user) for err in exc.errors()]
     located = []

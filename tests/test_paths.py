@@ -2,9 +2,10 @@
 
 import math
 
+import numpy as np
 import pytest
 
-from runner.paths import Circle, FigureEight, Line, Sinusoid, feedforward
+from runner.paths import Circle, FigureEight, Line, Sinusoid, SpeedProfile, Waypoints, feedforward
 
 PATHS = [
     Circle(radius=1.3, speed=0.4, origin=(0.5, -1.0), start_angle=0.7),
@@ -66,3 +67,44 @@ def test_circle_speed_and_period_agree_or_are_refused():
     assert Circle(radius=1.0, speed=0.5).period == pytest.approx(2 * math.pi / 0.5)
     with pytest.raises(ValueError, match="not both"):
         Circle(radius=1.0, speed=0.5, period=3.0)
+
+
+def test_waypoints_spline_passes_through_its_points_at_constant_speed(tmp_path):
+    csv = tmp_path / "pts.csv"
+    csv.write_text("x,y\n0,0\n1,0\n2,1  # a comment\n3,1\n")
+    path = Waypoints(file=str(csv), speed=0.3)
+    assert path.points == [(0, 0), (1, 0), (2, 1), (3, 1)]
+    speeds = [path.reference(t).v for t in np.linspace(0.0, 11.0, 50)]
+    assert speeds == pytest.approx([0.3] * 50, rel=1e-3)
+    passed = [min(math.dist((path.reference(t).x, path.reference(t).y), p) for t in np.arange(0, 12, 0.01))
+              for p in path.points]  # fmt: skip
+    assert max(passed) < 0.003
+
+
+def test_closed_waypoints_loop_smoothly():
+    path = Waypoints(points=[(0, 0), (1, 0), (1, 1), (0, 1)], speed=0.3, closed=True)
+    lap = path._length / 0.3
+    start, end = path.reference(0.0), path.reference(lap - 1e-6)
+    assert (end.x, end.y, end.theta, end.w) == pytest.approx(
+        (start.x, start.y, start.theta, start.w), abs=1e-4
+    )
+
+
+@pytest.mark.parametrize("t", [0.5, 4.0, 19.5])
+def test_ramp_profile_derivatives_match_finite_differences(t):
+    path, profile = Circle(radius=1.0, speed=0.3), SpeedProfile(type="ramp", accel=0.1, stop_at=20.0)
+    h = 1e-5
+    before, now, after = (path.reference(t + d, profile) for d in (-h, 0.0, h))
+    assert now.dx == pytest.approx((after.x - before.x) / (2 * h), abs=1e-6)
+    assert now.v == pytest.approx((after.v + before.v) / 2, abs=1e-6)
+
+
+def test_ramp_starts_at_rest_reaches_speed_and_stops_on_time():
+    path, profile = Circle(radius=1.0, speed=0.3), SpeedProfile(type="ramp", accel=0.1, stop_at=20.0)
+    speeds = [path.reference(t, profile).v for t in (0.0, 1.5, 3.0, 10.0, 18.5, 20.0, 25.0)]
+    assert speeds == pytest.approx([0.0, 0.15, 0.3, 0.3, 0.15, 0.0, 0.0], abs=1e-9)
+    at_rest = path.reference(0.0, profile)
+    assert at_rest.theta == pytest.approx(math.pi / 2)  # heading from the path's direction, not atan2(0, 0)
+    assert profile.check(0.3) is None and "more than stop_at" in SpeedProfile(
+        type="ramp", accel=0.01, stop_at=20.0
+    ).check(0.3)
