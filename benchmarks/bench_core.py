@@ -30,7 +30,7 @@ def bare_floor(scenario: Scenario) -> float:
     pybullet.loadURDF(str(Path(pybullet_data.getDataPath()) / "plane.urdf"), physicsClientId=client)
     flags = pybullet.URDF_USE_INERTIA_FROM_FILE | pybullet.URDF_USE_IMPLICIT_CYLINDER
     for i, robot in enumerate(scenario.robots):
-        body = pybullet.loadURDF(robot.urdf, (0, 1.0 * i, 0.05), flags=flags, physicsClientId=client)
+        body = pybullet.loadURDF(robot.urdf, (5.0 * i, 0, 0.05), flags=flags, physicsClientId=client)
         pybullet.setJointMotorControlArray(
             body, (0, 1), pybullet.VELOCITY_CONTROL, targetVelocities=(5.4, 7.2), forces=(0.3, 0.3),
             physicsClientId=client,
@@ -39,6 +39,20 @@ def bare_floor(scenario: Scenario) -> float:
         pybullet.stepSimulation(physicsClientId=client)
     pybullet.disconnect(physicsClientId=client)
     return time.perf_counter() - start
+
+
+def replicate(scenario: Scenario, robots: int) -> Scenario:
+    """The scenario with its first robot copied `robots` times, 5 m apart along x (they never meet)."""
+    if robots == 1:
+        return scenario
+    first = scenario.robots[0]
+    copies = []
+    for i in range(robots):
+        dx = 5.0 * i
+        path = first.path.model_copy(update={"origin": (first.path.origin[0] + dx, first.path.origin[1])})
+        start = first.initial_pose.model_copy(update={"x": first.initial_pose.x + dx})
+        copies.append(first.model_copy(update={"name": f"r{i}", "path": path, "initial_pose": start}))
+    return scenario.model_copy(update={"robots": copies})
 
 
 def runner_run(scenario: Scenario) -> float:
@@ -51,8 +65,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--scenario", type=Path, default=REPO / "scenarios" / "circle.yaml")
+    parser.add_argument("--robots", type=int, default=1, help="copies of the scenario's first robot")
     args = parser.parse_args()
-    scenario = load_scenario(args.scenario)
+    scenario = replicate(load_scenario(args.scenario), args.robots)
     steps = round(scenario.duration * scenario.physics_hz) * len(scenario.robots)
     floor, full = [], []
     runner_run(scenario)  # warm-up: imports, file caches
