@@ -63,7 +63,8 @@ class Schedule:
         act.active = False
         act.start_step = -1  # never again
         act.disturbance.revert(act.agent, self.world)
-        self._event(act.agent, t, act.disturbance, "end")
+        if act.window != 1:  # an instantaneous push has no end worth telling
+            self._event(act.agent, t, act.disturbance, "end")
 
     def _update_friction(self, agent, t: float) -> None:
         under = self.on_patch[agent.spec.name]

@@ -33,8 +33,9 @@ COLUMNS = (
     "z", "qx", "qy", "qz", "qw",  # rest of the true 3-D pose, for replaying in a renderer
 )  # fmt: skip
 
-#: The columns of timeseries.csv, in order.
-CSV_COLUMNS = ("t", "robot") + COLUMNS[1:]
+#: The columns of timeseries.csv, in order: the trace's, then the labels of the robot's disturbance
+#: events since its previous tick ("; "-separated, empty when none).
+CSV_COLUMNS = ("t", "robot") + COLUMNS[1:] + ("events",)
 
 
 @dataclass(frozen=True)
@@ -70,12 +71,23 @@ class Trace:
             for k in range(len(robot.data)):
                 rows.append((robot.data[k, 0], index, k))
         rows.sort()
+        labels = self._event_labels()
         with open(path, "w", encoding="utf-8", newline="\n") as out:
             out.write(",".join(CSV_COLUMNS) + "\n")
             for _, index, k in rows:
                 robot = self.robots[index]
                 values = [repr(float(v)) for v in robot.data[k]]
-                out.write(",".join([values[0], robot.name, *values[1:]]) + "\n")
+                event = "; ".join(labels.get((robot.name, k), []))
+                out.write(",".join([values[0], robot.name, *values[1:], f'"{event}"' if event else ""]) + "\n")
+
+    def _event_labels(self) -> dict[tuple[str, int], list[str]]:
+        """(robot, tick index) -> labels of that robot's events since its previous tick."""
+        labels: dict[tuple[str, int], list[str]] = {}
+        for event in self.events:
+            t = self.robot(event["robot"])["t"]
+            k = min(int(np.searchsorted(t, event["t"] - 1e-9)), len(t) - 1)
+            labels.setdefault((event["robot"], k), []).append(event["label"])
+        return labels
 
     def save_npz(self, path: Path) -> None:
         """trace.npz: every robot's array, the column names and the scenario, losslessly."""

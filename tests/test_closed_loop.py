@@ -78,3 +78,11 @@ def test_wheel_commands_respect_the_speed_limit():
     trace = runner.run(SCENARIOS / "circle.yaml").trace.robots[0]
     assert np.max(np.abs(trace["wl_cmd"])) <= 20.0 and np.max(np.abs(trace["wr_cmd"])) <= 20.0
     assert np.max(np.abs(trace["wr_cmd"])) == pytest.approx(20.0)  # the initial correction saturates
+
+
+def test_timeseries_lists_disturbance_events_at_their_tick(tmp_path):
+    assert main([str(SCENARIOS / "push.yaml"), "--out", str(tmp_path)]) == 0
+    lines = (tmp_path / "push" / "timeseries.csv").read_text().splitlines()
+    assert lines[0].endswith(",events")
+    tagged = {line.split(",")[0]: line.rsplit(",", 1)[1] for line in lines[1:] if not line.endswith(",")}
+    assert tagged == {"8.0": '"push 4.2 N s"', "18.0": '"force 13 N"', "21.0": '"force 13 N ends"'}
