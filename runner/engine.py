@@ -15,7 +15,6 @@ import numpy as np
 from runner.actuation import Actuator
 from runner.control import AdaptiveController, Pose
 from runner.drive import wheel_speeds
-from runner.errors import SimulationError
 from runner.estimation import NO_COVARIANCE, Measurements, build_estimator
 from runner.scenario import RobotSpec, Scenario
 from runner.schedule import Schedule
@@ -23,6 +22,22 @@ from runner.seeding import stream
 from runner.sensors import Encoders, Gyro, PositionFix
 from runner.trace import COLUMNS, RobotTrace, Trace
 from runner.world import SimRobot, World, yaw_of
+
+
+class Diverged(Exception):
+    """A divergence guard tripped; the message says which and when."""
+
+
+def check_guards(name: str, t: float, x: float, y: float, quat, guards) -> None:
+    """Raise Diverged if the pose is not finite, the robot tipped over or left the bounds."""
+    qx, qy, _, _ = quat
+    if not all(math.isfinite(v) for v in (x, y, *quat)):
+        raise Diverged(f"robot {name!r}: non-finite pose at t = {t:.2f} s")
+    tilt = math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (qx * qx + qy * qy))))
+    if tilt > guards.max_tilt:
+        raise Diverged(f"robot {name!r} tipped over at t = {t:.2f} s (tilt {tilt:.2f} rad)")
+    if max(abs(x), abs(y)) > guards.bounds:
+        raise Diverged(f"robot {name!r} left the bounds (|x|, |y| <= {guards.bounds:g} m) at t = {t:.2f} s")
 
 
 class Agent:
@@ -73,12 +88,11 @@ class Agent:
                 self.fix.measure(t, x, y)
             self.pending.extend(self.fix.deliver(t))
 
-    def tick(self, step: int, t: float, schedule: Schedule) -> None:
-        """Estimate from the pending readings, control, send the command, record the tick."""
+    def tick(self, step: int, t: float, schedule: Schedule, guards) -> None:
+        """Check the guards, estimate from the pending readings, control, send the command, record."""
         (x, y, z), quat = self.body.base_state()
+        check_guards(self.spec.name, t, x, y, quat, guards)
         truth = Pose(x, y, yaw_of(quat))
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(truth.theta)):
-            raise SimulationError(f"robot {self.spec.name!r}: non-finite pose at t = {t:.3f} s")
         schedule.on_tick(self, step, t, x, y)
         readings, self.pending = self.pending, []
         believed = self.estimator.update(Measurements(t, truth, readings))
@@ -105,9 +119,13 @@ class Agent:
 
 
 def run(scenario: Scenario) -> Trace:
-    """Simulate `scenario` and return its Trace. Deterministic: same scenario, same Trace, bit for bit."""
+    """Simulate `scenario` and return its Trace. Deterministic: same scenario, same Trace, bit for bit.
+
+    A run that trips a divergence guard ends there; its Trace holds the ticks up to it and says why.
+    """
     physics_steps = round(scenario.duration * scenario.physics_hz)
     events: list[dict] = []
+    failure = None
     with World(scenario.physics_hz) as world:
         agents = []
         for spec in scenario.robots:
@@ -116,18 +134,22 @@ def run(scenario: Scenario) -> Trace:
             ticks = math.ceil(physics_steps / scenario.steps_per_tick(spec))
             agents.append(Agent(spec, scenario, body, ticks))
         schedule = Schedule(scenario.disturbances, agents, world, events)
-        for step in range(physics_steps):
-            t = step / scenario.physics_hz
-            schedule.before_step(step, t)
-            for agent in agents:
-                agent.sense(step, t)
-                if step % agent.steps_per_tick == 0:
-                    agent.tick(step, t, schedule)
-                else:
-                    agent.actuator.step(step)
-            world.step()
+        try:
+            for step in range(physics_steps):
+                t = step / scenario.physics_hz
+                schedule.before_step(step, t)
+                for agent in agents:
+                    agent.sense(step, t)
+                    if step % agent.steps_per_tick == 0:
+                        agent.tick(step, t, schedule, scenario.guards)
+                    else:
+                        agent.actuator.step(step)
+                world.step()
+        except Diverged as exc:
+            failure = str(exc)
     return Trace(
         scenario.model_dump(mode="json"),
-        tuple(RobotTrace(a.spec.name, a.record) for a in agents),
+        tuple(RobotTrace(a.spec.name, a.record[: a.tick_count]) for a in agents),
         tuple(events),
+        failure,
     )

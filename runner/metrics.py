@@ -50,6 +50,15 @@ UNITS = {
 }
 
 
+#: The per-robot metrics, in metrics.json order.
+ROBOT_METRICS = (
+    "rms_position_error", "max_position_error", "final_position_error", "iae_position_error",
+    "rms_heading_error", "settling_time", "g_final", "g_min_seen", "g_max_seen", "g_settling_time",
+    "g_bound_hits", "rms_estimation_error", "final_estimation_error", "final_heading_estimation_error",
+    "commands_dropped", "disturbances",
+)  # fmt: skip
+
+
 def settling_time(t: np.ndarray, inside: np.ndarray) -> float | None:
     """First t[k] such that inside[k:] are all true; None when the last sample is outside."""
     if len(inside) == 0 or not inside[-1]:
@@ -61,8 +70,10 @@ def settling_time(t: np.ndarray, inside: np.ndarray) -> float | None:
 def robot_metrics(
     robot: RobotTrace, ts: float, settle_tolerance: float, g_tolerance: float, events: list[dict] = ()
 ) -> dict:
-    """The metrics of one robot (see the module docstring for definitions)."""
+    """The metrics of one robot (see the module docstring for definitions); None before its first tick."""
     t = robot["t"]
+    if len(t) == 0:
+        return {name: None for name in ROBOT_METRICS}
     position_error = np.hypot(robot["x_ref"] - robot["x"], robot["y_ref"] - robot["y"])
     heading_error = wrap_angle(robot["theta_ref"] - robot["theta"])
     g = robot["g"]
@@ -146,4 +157,5 @@ def compute_metrics(trace: Trace) -> dict:
             for robot in trace.robots
         },
         "min_robot_distance": min_robot_distance(trace),
+        "failure": trace.failure,
     }

@@ -116,6 +116,13 @@ class MetricsConfig(Strict):
     )
 
 
+class GuardsConfig(Strict):
+    """Divergence guards: a run that breaks one ends early and fails, with the reason."""
+
+    max_tilt: PositiveFloat = Field(0.8, description="the robot has tipped over beyond this tilt, rad")
+    bounds: PositiveFloat = Field(50.0, description="the robot has left the square |x|, |y| <= bounds, m")
+
+
 class Scenario(Strict):
     """A whole scenario, resolved: every default written out, file paths absolute."""
 
@@ -126,6 +133,7 @@ class Scenario(Strict):
     robots: list[RobotSpec] = Field(min_length=1)
     disturbances: list[DisturbanceSpec] = Field(default_factory=list)
     metrics: MetricsConfig = MetricsConfig()
+    guards: GuardsConfig = GuardsConfig()
     variant: dict[str, Any] = Field(default_factory=dict, description="set by matrix: this variant's values")
 
     @model_validator(mode="after")

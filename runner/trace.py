@@ -54,12 +54,14 @@ class Trace:
     """A whole run: the resolved scenario (as plain data), each robot's record, and the events.
 
     An event is a dict with at least `t` (s), `robot` (name), `kind` (e.g. "push") and `label`
-    (short text for overlays); where it acts in the world it has `x`, `y` (m).
+    (short text for overlays); where it acts in the world it has `x`, `y` (m). `failure` says why
+    a run ended early (a divergence guard), None when it ran to the end.
     """
 
     scenario: dict
     robots: tuple[RobotTrace, ...]
     events: tuple[dict, ...] = ()
+    failure: str | None = None
 
     def robot(self, name: str) -> RobotTrace:
         return next(r for r in self.robots if r.name == name)
@@ -78,7 +80,9 @@ class Trace:
                 robot = self.robots[index]
                 values = [repr(float(v)) for v in robot.data[k]]
                 event = "; ".join(labels.get((robot.name, k), []))
-                out.write(",".join([values[0], robot.name, *values[1:], f'"{event}"' if event else ""]) + "\n")
+                out.write(
+                    ",".join([values[0], robot.name, *values[1:], f'"{event}"' if event else ""]) + "\n"
+                )
 
     def _event_labels(self) -> dict[tuple[str, int], list[str]]:
         """(robot, tick index) -> labels of that robot's events since its previous tick."""
@@ -98,6 +102,7 @@ class Trace:
                 "columns": COLUMNS,
                 "robots": [r.name for r in self.robots],
                 "events": list(self.events),
+                "failure": self.failure,
             }
         )
         with open(path, "wb") as out:
@@ -110,4 +115,4 @@ class Trace:
             if tuple(meta["columns"]) != COLUMNS:
                 raise ValueError(f"{path}: recorded with other columns than this runner writes")
             robots = tuple(RobotTrace(name, npz[f"robot/{name}"]) for name in meta["robots"])
-        return cls(meta["scenario"], robots, tuple(meta["events"]))
+        return cls(meta["scenario"], robots, tuple(meta["events"]), meta["failure"])

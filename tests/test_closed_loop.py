@@ -1,6 +1,7 @@
 """Closed loop in PyBullet: the paper's paths converge from their initial offset; runs are deterministic."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -86,3 +87,19 @@ def test_timeseries_lists_disturbance_events_at_their_tick(tmp_path):
     assert lines[0].endswith(",events")
     tagged = {line.split(",")[0]: line.rsplit(",", 1)[1] for line in lines[1:] if not line.endswith(",")}
     assert tagged == {"8.0": '"push 4.2 N s"', "18.0": '"force 13 N"', "21.0": '"force 13 N ends"'}
+
+
+def test_a_diverging_run_ends_early_and_says_why(tmp_path):
+    scenario = tmp_path / "away.yaml"
+    scenario.write_text(
+        "duration: 20\nguards: {bounds: 2.0}\nrobot: {initial_pose: {x: 0, y: 0, theta: 0}}\n"
+        "path: {type: line, speed: 0.5}\n"
+    )
+    result = runner.run(scenario)
+    failure = re.fullmatch(
+        r"robot 'robot' left the bounds \(\|x\|, \|y\| <= 2 m\) at t = (\S+) s", result.trace.failure
+    )
+    assert failure and 3.5 < float(failure[1]) < 4.5  # 2 m at 0.5 m/s
+    assert result.metrics["failure"] == result.trace.failure
+    x = result.trace.robots[0]["x"]
+    assert len(x) == round(float(failure[1]) / 0.1) and x[-1] <= 2.0  # the ticks before the guard tripped
