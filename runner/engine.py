@@ -16,6 +16,7 @@ from runner.actuation import Actuator
 from runner.control import AdaptiveController, Pose
 from runner.drive import wheel_speeds
 from runner.estimation import NO_COVARIANCE, Measurements, build_estimator
+from runner.geometry import wrap_angle
 from runner.scenario import RobotSpec, Scenario
 from runner.schedule import Schedule
 from runner.seeding import stream
@@ -67,6 +68,7 @@ class Agent:
         if sensors.fix is not None:
             self.fix_steps = scenario.steps_per_sample(spec, sensors.fix.rate)
             self.fix = PositionFix(sensors.fix, stream(seed, spec.name, "fix"))
+        self.last_heading = start.theta
         self.pending: list = []
         self.latest = {"enc": (np.nan, np.nan), "gyro": np.nan}
         self.record = np.full((ticks, len(COLUMNS)), np.nan)
@@ -79,7 +81,10 @@ class Agent:
             self.pending.append(reading)
             self.latest["enc"] = (reading.left, reading.right)
         if self.gyro is not None and step % self.gyro_steps == 0:
-            reading = self.gyro.read(t, self.body.yaw_rate())
+            heading = self.body.pose().theta
+            mean_rate = wrap_angle(heading - self.last_heading) / self.gyro.period
+            self.last_heading = heading
+            reading = self.gyro.read(t, mean_rate)
             self.pending.append(reading)
             self.latest["gyro"] = reading.rate
         if self.fix is not None:
@@ -104,14 +109,20 @@ class Agent:
         fixes = [r for r in readings if hasattr(r, "t_measured")]
         fix = (fixes[-1].x, fixes[-1].y, fixes[-1].t_measured) if fixes else (np.nan,) * 3
         cov = self.estimator.covariance if self.estimator.covariance is not None else NO_COVARIANCE
+        updates = self.estimator.last_updates
+        fixes_done = [u for u in updates if u.sensor == "fix"]
+        gyro_done = [u for u in updates if u.sensor == "gyro" and u.applied]
+        fix_nis = next((u.nis for u in reversed(fixes_done) if u.applied), np.nan)
         self.record[self.tick_count] = (
             t, ref.x, ref.y, ref.theta, ref.v, ref.w,
             x, y, truth.theta,
             believed.x, believed.y, believed.theta,
-            cov[0, 0], cov[0, 1], cov[1, 1], cov[2, 2],
+            cov[0, 0], cov[0, 1], cov[1, 1], cov[2, 2], cov[0, 2], cov[1, 2],
             out.e1, out.e2, out.e3, out.J, out.g, out.dJdt, out.g_bound,
             out.v, out.w, left, right, float(dropped), *self.actuator.applied,
             *self.latest["enc"], self.latest["gyro"], *fix,
+            sum(u.applied for u in fixes_done), sum(u.status == "rejected" for u in fixes_done), fix_nis,
+            sum(u.applied for u in gyro_done), np.mean([u.nis for u in gyro_done]) if gyro_done else np.nan,
             *self.body.wheel_angles(),
             z, *quat,
         )  # fmt: skip

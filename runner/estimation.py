@@ -16,9 +16,10 @@ import numpy as np
 
 from runner.control import Pose
 from runner.drive import DriveGeometry
-from runner.odometry import dead_reckoning_step
+from runner.ekf import EkfConfig, EkfEstimator, EkfNoise, encoder_quantisation_std
+from runner.ekf_models import dead_reckoning_step
 from runner.schema_base import Strict
-from runner.sensors import EncoderReading, SensorsConfig
+from runner.sensors import EncoderReading, FixReading, GyroReading, SensorsConfig
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,10 +43,17 @@ class OdometryConfig(Strict):
     type: Literal["odometry"] = "odometry"
 
 
+class EkfSpec(EkfConfig):
+    """Fuse the encoders, the gyro and the position fixes with the EKF of runner.ekf."""
+
+    type: Literal["ekf"] = "ekf"
+
+
 class TruthEstimator:
     """The perfect-sensing baseline."""
 
     covariance = None
+    last_updates: tuple = ()
 
     def update(self, measurements: Measurements) -> Pose:
         return measurements.truth
@@ -55,6 +63,7 @@ class OdometryEstimator:
     """Integrates encoder counts with the nominal wheel radius and the odometry model's track width."""
 
     covariance = None
+    last_updates: tuple = ()
 
     def __init__(self, initial: Pose, wheel_radius: float, track_width: float, ticks_per_rev: int):
         self.pose = initial
@@ -72,6 +81,78 @@ class OdometryEstimator:
                 self.last_counts = (reading.left, reading.right)
         return self.pose
 
+
+class EkfFusion:
+    """The EKF in the estimator slot: encoder counts drive its predict, gyro readings and fixes its updates.
+
+    Readings are taken in time order per kind: every encoder reading first (each a predict), then the
+    gyro, then the fixes (a late fix is rolled back to its time by the EKF). A reading timed after the
+    last encoder reading waits for the next tick. `last_updates` holds this tick's UpdateResults.
+    """
+
+    def __init__(self, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+        self.ekf = EkfEstimator(
+            config,
+            ekf_noise(geometry, sensors),
+            initial,
+            geometry.wheel_radius,
+            odometry_track_width(geometry, sensors),
+        )
+        self.metres_per_tick = 2.0 * math.pi * geometry.wheel_radius / sensors.encoders.ticks_per_rev
+        self.last_counts: tuple[int, int] | None = None
+        self.waiting: list = []
+        self.last_updates: list = []
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """Covariance (3, 3) of (x, y, theta): m^2, m rad, rad^2."""
+        return self.ekf.covariance[:3, :3]
+
+    def update(self, measurements: Measurements) -> Pose:
+        readings, self.waiting = self.waiting + measurements.readings, []
+        for r in (r for r in readings if isinstance(r, EncoderReading)):
+            if self.last_counts is not None:
+                d_left = (r.left - self.last_counts[0]) * self.metres_per_tick
+                d_right = (r.right - self.last_counts[1]) * self.metres_per_tick
+                self.ekf.predict(r.t, d_left, d_right)
+            self.last_counts = (r.left, r.right)
+        self.last_updates = []
+        for r in (r for r in readings if isinstance(r, GyroReading | FixReading)):
+            measured = r.t if isinstance(r, GyroReading) else r.t_measured
+            if measured > self.ekf.t:
+                self.waiting.append(r)
+            elif isinstance(r, GyroReading):
+                self.last_updates.append(self.ekf.update_gyro(r.t, r.rate))
+            else:
+                self.last_updates.append(self.ekf.update_fix(r.t, r.t_measured, r.x, r.y))
+        return self.ekf.pose
+
+
+def ekf_noise(geometry: DriveGeometry, sensors: SensorsConfig) -> EkfNoise:
+    """The EKF's noise defaults from the sensor settings (each can be overridden in its config).
+
+    Travel per reading: quantisation plus the tick noise of two count readings; 1 % slip plus the
+    lost-tick rate; the scale factors' spread and walk from the encoder errors; the gyro's and the
+    fixes' from theirs. Sensors that are absent, or settings of 0, get small positive floors.
+    """
+    enc, gyro, fix = sensors.encoders, sensors.gyro, sensors.fix
+    metres_per_tick = 2.0 * math.pi * geometry.wheel_radius / enc.ticks_per_rev
+    quantisation = encoder_quantisation_std(geometry.wheel_radius, enc.ticks_per_rev)
+    return EkfNoise(
+        wheel_travel_std=math.hypot(quantisation, math.sqrt(2.0) * enc.tick_noise * metres_per_tick),
+        wheel_slip_std=0.01 + enc.missed_tick_prob,
+        wheel_scale_std=max(0.005, *(abs(e) for e in enc.scale_error)),
+        wheel_scale_rw=enc.drift,
+        track_width_rel_std=max(0.001, abs(enc.track_width_error)),
+        gyro_std=max(1e-4, gyro.noise if gyro else 0.0),
+        gyro_bias_std=max(1e-4, abs(gyro.bias) if gyro else 0.0),
+        gyro_bias_rw=gyro.bias_walk if gyro else 0.0,
+        fix_std=max(1e-3, fix.noise if fix else 0.0),
+    )
+
+
+#: A 3 x 3 NaN covariance, recorded for estimators that do not have one.
+NO_COVARIANCE = np.full((3, 3), np.nan)
 
 Builder = Callable[..., object]
 ESTIMATORS: dict[str, tuple[type[Strict], Builder]] = {}
@@ -106,5 +187,5 @@ register_estimator(
     ),
 )
 
-#: A 3 x 3 NaN covariance, recorded for estimators that do not have one.
-NO_COVARIANCE = np.full((3, 3), np.nan)
+
+register_estimator(EkfSpec, EkfFusion)

@@ -11,6 +11,10 @@ Per robot, all from the true pose against the reference (SI units):
   (default 1 %) of g_final; g_bound_hits: ticks at which eq 23 was clipped to g_min or g_max
 - estimation (the believed pose against the truth): rms_estimation_error, final_estimation_error (m),
   final_heading_estimation_error (rad); for odometry, the final values are its drift
+- rms_heading_estimation_error (rad); with an estimator that has a covariance (the EKF): mean_nees,
+  the average NEES of (x, y, theta) against the truth, nees_in_95, the share of ticks whose NEES lies
+  inside the two-sided 95 % chi-square(3) interval, fixes_applied, fixes_rejected (by the gate),
+  mean_fix_nis and mean_gyro_nis (a consistent filter has them near 2 and 1); null without one
 - disturbances: for each one that started on the robot, its time, label, the peak position error
   from its start to the next disturbance's start (or the end), and the recovery time: from its start
   until the position error is back below `metrics.settle_tolerance` for good within that stretch
@@ -24,6 +28,7 @@ over the common ticks (null with one robot).
 from __future__ import annotations
 
 import numpy as np
+from scipy.stats import chi2
 
 from runner.geometry import wrap_angle
 from runner.trace import RobotTrace, Trace
@@ -41,6 +46,13 @@ UNITS = {
     "g_settling_time": "s",
     "g_bound_hits": "ticks",
     "rms_estimation_error": "m",
+    "rms_heading_estimation_error": "rad",
+    "mean_nees": "1",
+    "nees_in_95": "1",
+    "fixes_applied": "fixes",
+    "fixes_rejected": "fixes",
+    "mean_fix_nis": "1",
+    "mean_gyro_nis": "1",
     "final_estimation_error": "m",
     "final_heading_estimation_error": "rad",
     "commands_dropped": "ticks",
@@ -54,7 +66,9 @@ UNITS = {
 ROBOT_METRICS = (
     "rms_position_error", "max_position_error", "final_position_error", "iae_position_error",
     "rms_heading_error", "settling_time", "g_final", "g_min_seen", "g_max_seen", "g_settling_time",
-    "g_bound_hits", "rms_estimation_error", "final_estimation_error", "final_heading_estimation_error",
+    "g_bound_hits", "rms_estimation_error", "rms_heading_estimation_error", "final_estimation_error",
+    "final_heading_estimation_error", "mean_nees", "nees_in_95", "fixes_applied", "fixes_rejected",
+    "mean_fix_nis", "mean_gyro_nis",
     "commands_dropped", "disturbances",
 )  # fmt: skip
 
@@ -96,14 +110,68 @@ def robot_metrics(
 
 
 def estimation_metrics(robot: RobotTrace) -> dict:
-    """How far the believed pose was from the truth."""
+    """How far the believed pose was from the truth, and how consistent the estimator's covariance was."""
     error = np.hypot(robot["x_est"] - robot["x"], robot["y_est"] - robot["y"])
     heading = wrap_angle(robot["theta_est"] - robot["theta"])
-    return {
+    out = {
         "rms_estimation_error": float(np.sqrt(np.mean(error**2))),
+        "rms_heading_estimation_error": float(np.sqrt(np.mean(heading**2))),
         "final_estimation_error": float(error[-1]),
         "final_heading_estimation_error": float(abs(heading[-1])),
+        **dict.fromkeys(CONSISTENCY_METRICS),
     }
+    if np.all(np.isfinite(robot["P_xx"])):
+        nees = per_tick_nees(robot)
+        low, high = chi2.ppf([0.025, 0.975], 3)
+        out.update(
+            mean_nees=float(np.mean(nees)),
+            nees_in_95=float(np.mean((nees >= low) & (nees <= high))),
+            fixes_applied=int(np.sum(robot["fix_applied"])),
+            fixes_rejected=int(np.sum(robot["fix_rejected"])),
+            mean_fix_nis=_nan_to_none(
+                np.nanmean(robot["fix_nis"]) if np.any(np.isfinite(robot["fix_nis"])) else np.nan
+            ),
+            mean_gyro_nis=_nan_to_none(
+                np.nanmean(robot["gyro_nis"]) if np.any(np.isfinite(robot["gyro_nis"])) else np.nan
+            ),
+        )
+    return out
+
+
+CONSISTENCY_METRICS = (
+    "mean_nees",
+    "nees_in_95",
+    "fixes_applied",
+    "fixes_rejected",
+    "mean_fix_nis",
+    "mean_gyro_nis",
+)
+
+
+def per_tick_nees(robot: RobotTrace) -> np.ndarray:
+    """NEES of (x, y, theta) at every tick, from the recorded estimate, covariance and truth."""
+    e = np.column_stack(
+        [
+            robot["x_est"] - robot["x"],
+            robot["y_est"] - robot["y"],
+            wrap_angle(robot["theta_est"] - robot["theta"]),
+        ]
+    )
+    P = np.empty((len(e), 3, 3))
+    for (i, j), name in {
+        (0, 0): "P_xx",
+        (0, 1): "P_xy",
+        (1, 1): "P_yy",
+        (2, 2): "P_tt",
+        (0, 2): "P_xt",
+        (1, 2): "P_yt",
+    }.items():
+        P[:, i, j] = P[:, j, i] = robot[name]
+    return np.einsum("ki,ki->k", e, np.linalg.solve(P, e[:, :, None])[:, :, 0])
+
+
+def _nan_to_none(value: float) -> float | None:
+    return None if not np.isfinite(value) else float(value)
 
 
 def disturbance_metrics(t: np.ndarray, error: np.ndarray, tolerance: float, events: list[dict]) -> list[dict]:

@@ -149,7 +149,8 @@ class Encoders:
 
 
 class Gyro:
-    """True yaw rate plus a (random-walking) bias and white noise."""
+    """The true yaw rate averaged over the sample period (a gyro's decimation filter), plus a
+    (random-walking) bias and white noise."""
 
     def __init__(self, config: GyroConfig, rng: np.random.Generator, period: float):
         self.config = config
@@ -158,6 +159,7 @@ class Gyro:
         self.bias = config.bias
 
     def read(self, t: float, yaw_rate: float) -> GyroReading:
+        """A reading at time t (s) of the true mean yaw rate (rad/s) since the previous reading."""
         cfg = self.config
         if cfg.bias_walk:
             self.bias += cfg.bias_walk * math.sqrt(self.period) * self.rng.standard_normal()

@@ -19,7 +19,7 @@ COLUMNS = (
     "x_ref", "y_ref", "theta_ref", "v_ref", "w_ref",  # reference pose and feed-forward (eqs 4-6)
     "x", "y", "theta",  # ground truth (axle frame)
     "x_est", "y_est", "theta_est",  # the pose the controller believed
-    "P_xx", "P_xy", "P_yy", "P_tt",  # the estimator's covariance of it, m^2 and rad^2
+    "P_xx", "P_xy", "P_yy", "P_tt", "P_xt", "P_yt",  # the estimator's covariance of it (m^2, m rad, rad^2)
     "e1", "e2", "e3", "J", "g",  # eq 7, eq 17 and the gain used for this tick's command
     "dJdt", "g_bound",  # eq 22 as used by eq 23; -1/+1 when eq 23 hit g_min/g_max
     "v_cmd", "w_cmd",  # u1, u2 of eqs 9-10
@@ -29,6 +29,8 @@ COLUMNS = (
     "enc_l", "enc_r",  # latest encoder counts
     "gyro",  # latest gyro reading, rad/s
     "fix_x", "fix_y", "fix_t",  # latest position fix delivered since the previous tick, and when it was taken
+    "fix_applied", "fix_rejected", "fix_nis",  # fixes the estimator applied / gated out this tick, last NIS
+    "gyro_applied", "gyro_nis",  # gyro readings the estimator applied this tick, their mean NIS
     "phi_l", "phi_r",  # true wheel angles, rad
     "z", "qx", "qy", "qz", "qw",  # rest of the true 3-D pose, for replaying in a renderer
 )  # fmt: skip

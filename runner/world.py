@@ -108,10 +108,6 @@ class SimRobot:
         states = pybullet.getJointStates(self.body, self.joints, physicsClientId=self.client)
         return states[0][0], states[1][0]
 
-    def yaw_rate(self) -> float:
-        """True angular velocity of the chassis about the world z axis, rad/s."""
-        return pybullet.getBaseVelocity(self.body, physicsClientId=self.client)[1][2]
-
     def wheel_positions(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """World positions of the two wheel centres, m."""
         return tuple(pybullet.getLinkState(self.body, j, physicsClientId=self.client)[4] for j in self.joints)

@@ -1,24 +1,33 @@
-# The product's showcase: the paper's circle, but the controller only knows dead-reckoned odometry
-# and the encoders drift. The robot tracks its *belief* perfectly and drifts off the real path.
+# The product's showcase: two robots on the paper's circle with the same drifting encoders.
+# `odometry` knows only its dead-reckoned encoders: it tracks its belief and drifts off the real
+# path. `ekf` fuses the same kind of encoders with a biased gyro and 1 Hz position fixes that arrive
+# 0.2 s late (and sometimes not at all): it stays on its path.
 name: circle_drift
 seed: 7
 duration: 60
-robot:
-  initial_pose: {x: 1.4, y: -0.3, theta: 1.0}
-  sensors:
-    encoders:
-      ticks_per_rev: 1024
-      tick_noise: 0.5              # ticks, std dev
-      missed_tick_prob: 0.001
-      scale_error: [0.01, -0.01]   # left wheel counts 1 % fast, right 1 % slow
-      drift: 0.001                 # scale-factor random walk, 1/sqrt(s)
-      track_width_error: 0.02      # the odometry model's track is 2 % too wide
-  estimator: odometry
-path:
-  type: circle
-  radius: 1.0
-  period: 20
-controller:
-  adaptive: true
-  g_init: 30
-  mu: 0.3
+robots:
+  - name: odometry
+    color: orange
+    initial_pose: {x: -0.6, y: -0.3, theta: 1.0}
+    path: {type: circle, radius: 1.0, period: 20, origin: [-2.0, 0.0]}
+    sensors:
+      encoders: &drifting_encoders
+        ticks_per_rev: 1024
+        tick_noise: 0.5              # ticks, std dev
+        missed_tick_prob: 0.001
+        scale_error: [0.01, -0.01]   # left wheel counts 1 % fast, right 1 % slow
+        drift: 0.001                 # scale-factor random walk, 1/sqrt(s)
+        track_width_error: 0.02      # the odometry model's track is 2 % too wide
+    estimator: odometry
+  - name: ekf
+    color: blue
+    initial_pose: {x: 3.4, y: -0.3, theta: 1.0}
+    path: {type: circle, radius: 1.0, period: 20, origin: [2.0, 0.0]}
+    sensors:
+      encoders: *drifting_encoders
+      gyro: {noise: 0.005, bias: 0.01, bias_walk: 0.0005}              # rad/s, at the control rate
+      fix: {rate: 1, noise: 0.02, latency: 0.2, dropout_prob: 0.1}     # Hz, m, s
+    estimator:
+      type: ekf
+      estimate_gyro_bias: true
+      estimate_wheel_scale: true

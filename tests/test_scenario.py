@@ -126,7 +126,7 @@ robots:
         f"{path}:8:37: robots[1].sensors.encoders.scale_eror: unknown key; did you mean 'scale_error'?",
         f"{path}:9:14: robots[1].sensors.gyro.rate: the sample period must be a whole number of physics "
         "steps of 1/240 s (got 0.142857 s = 34.2857 steps)",
-        f"{path}:10:5: robots[1].estimator: unknown type 'odometri'; expected one of 'truth', 'odometry'",
+        f"{path}:10:5: robots[1].estimator: unknown type 'odometri'; expected one of 'truth', 'odometry', 'ekf'",
     ]
 
 

@@ -21,10 +21,19 @@ def test_runs_shortened(path):
             assert len(result.trace.robot(name)["t"]) == 30
 
 
-def test_circle_drift_tracks_its_belief_and_drifts_off_the_real_path():
-    metrics = runner.run(SCENARIOS / "circle_drift.yaml").metrics["robots"]["robot"]
-    assert metrics["final_estimation_error"] > 0.5
-    assert metrics["final_position_error"] > 0.5
+def test_circle_drift_odometry_drifts_off_while_the_ekf_stays_on_its_path():
+    """Same circle, same encoder drift: the odometry robot follows its belief off the path; the EKF
+    robot, fusing a biased gyro and late, lossy fixes, stays within 5 cm of it after the approach."""
+    result = runner.run(SCENARIOS / "circle_drift.yaml")
+    errors = {}
+    for name in ("odometry", "ekf"):
+        robot = result.trace.robot(name)
+        error = np.hypot(robot["x_ref"] - robot["x"], robot["y_ref"] - robot["y"])
+        errors[name] = error[robot["t"] >= 10.0]
+    odometry, ekf = result.metrics["robots"]["odometry"], result.metrics["robots"]["ekf"]
+    assert odometry["final_estimation_error"] > 0.5 and odometry["final_position_error"] > 0.5
+    assert np.max(errors["odometry"]) > 0.5
+    assert np.max(errors["ekf"]) < 0.05 and ekf["rms_estimation_error"] < 0.03
 
 
 def test_convoy_has_three_or_more_robots_that_keep_apart():
