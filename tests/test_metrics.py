@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from runner.metrics import robot_metrics, settling_time
+from runner.metrics import per_tick_nees, robot_metrics, settling_time
 from runner.trace import COLUMNS, RobotTrace
 
 
@@ -17,6 +17,9 @@ def test_settling_time_is_the_start_of_the_final_inside_stretch():
 def synthetic(error_x, g):
     n = len(error_x)
     data = np.zeros((n, len(COLUMNS)))
+    data[:, [COLUMNS.index(c) for c in ("P_xx", "P_xy", "P_yy", "P_tt", "P_xt", "P_yt")]] = (
+        np.nan
+    )  # no covariance
     data[:, COLUMNS.index("t")] = np.arange(n) * 0.1
     data[:, COLUMNS.index("x_ref")] = error_x
     data[:, COLUMNS.index("g")] = g
@@ -32,3 +35,22 @@ def test_position_metrics():
     assert m["settling_time"] == pytest.approx(0.2)
     assert (m["g_final"], m["g_min_seen"], m["g_max_seen"]) == (32.0, 30.0, 32.0)
     assert m["g_settling_time"] == pytest.approx(0.2)  # 31 is outside 1 % of 32, 32 from t = 0.2 on
+
+
+def test_nees_of_a_known_error_and_covariance():
+    robot = synthetic([0.0, 0.0], [30, 30])
+    data = robot.data
+    data[:, COLUMNS.index("x_est")] = [0.2, 0.1]  # errors of 2 and 1 standard deviations in x
+    for name, value in {
+        "P_xx": 0.01,
+        "P_yy": 0.04,
+        "P_tt": 0.09,
+        "P_xy": 0.0,
+        "P_xt": 0.0,
+        "P_yt": 0.0,
+    }.items():
+        data[:, COLUMNS.index(name)] = value
+    np.testing.assert_allclose(per_tick_nees(robot), [4.0, 1.0])
+    m = robot_metrics(robot, 0.1, 0.02, 0.01)
+    assert m["mean_nees"] == pytest.approx(2.5)
+    assert m["nees_in_95"] == 1.0  # both inside [0.216, 9.35]
