@@ -1,12 +1,14 @@
 """The `runner` command. The only place that turns errors into messages and exit codes.
 
-    runner [run] PATH... [--out DIR] [--set KEY=VALUE]...   simulate scenarios (the default command)
-    runner lint PATH...                                      validate without running
-    runner schema                                            print the scenario JSON Schema
+    runner [run] PATH... [options]   simulate scenarios, write their results (the default command)
+    runner bless PATH... [options]   ... and write their metrics as baselines/<name>.json
+    runner check PATH... [options]   ... and compare their metrics with those baselines
+    runner lint PATH...              validate without running
+    runner schema                    print the scenario JSON Schema
 
 A PATH is a scenario file, a directory (searched recursively for *.yaml, skipping files whose
-name starts with "_", which are bases for `extends`) or a glob. Exit codes: 0 success, 1 a run
-failed, 2 invalid input or usage.
+name starts with "_", which are bases for `extends`) or a glob. Exit codes: 0 all passed, 1 a run
+failed, a criterion did not hold or a metric regressed, 2 invalid input or usage, 130 interrupted.
 """
 
 from __future__ import annotations
@@ -17,12 +19,14 @@ import json
 import sys
 from pathlib import Path
 
-from runner.api import run
-from runner.errors import RobotModelError, RunnerError, ScenarioError
+from runner.batch import JobResult, default_workers, jobs_for, judge, run_jobs
+from runner.errors import ScenarioError
+from runner.regress import compare, write_baseline
+from runner.report import junit, markdown, rows, table, write_report
 from runner.scenario import json_schema, load_scenarios
 
-EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
-COMMANDS = ("run", "lint", "schema")
+EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
+COMMANDS = ("run", "bless", "check", "lint", "schema")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -30,13 +34,31 @@ def _parser() -> argparse.ArgumentParser:
         prog="runner", description="Run differential-drive robot scenarios in PyBullet."
     )
     commands = parser.add_subparsers(dest="command", required=True)
-    run_cmd = commands.add_parser("run", help="simulate scenarios and write their results (the default)")
-    run_cmd.add_argument("paths", nargs="+", metavar="PATH", help="scenario files, directories or globs")
-    run_cmd.add_argument("--out", type=Path, default=Path("videos"), help="output root (default: videos/)")
-    run_cmd.add_argument(
-        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-        help="override a scenario value, e.g. --set robots[0].controller.mu=0.1 (repeatable)",
-    )  # fmt: skip
+    for name, text in (
+        ("run", "simulate scenarios and write their results (the default)"),
+        ("bless", "run, then write the metrics as baselines"),
+        ("check", "run, then compare the metrics with the baselines"),
+    ):
+        cmd = commands.add_parser(name, help=text)
+        cmd.add_argument("paths", nargs="+", metavar="PATH", help="scenario files, directories or globs")
+        cmd.add_argument("--out", type=Path, default=Path("videos"), help="output root (default: videos/)")
+        cmd.add_argument(
+            "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+            help="override a scenario value, e.g. --set robots[0].controller.mu=0.1 (repeatable)",
+        )  # fmt: skip
+        cmd.add_argument(
+            "--jobs", type=int, default=default_workers(), help="worker processes (default: cores)"
+        )
+        cmd.add_argument(
+            "--seeds", type=int, default=None, help="seeds per variant (default: the scenario's)"
+        )
+        cmd.add_argument("--junit", type=Path, help="write a JUnit XML report")
+        cmd.add_argument("--json", type=Path, help="write a JSON summary")
+        cmd.add_argument("--markdown", type=Path, help="write a Markdown table")
+        if name != "run":
+            cmd.add_argument(
+                "--baselines", type=Path, default=Path("baselines"), help="(default: baselines/)"
+            )
     lint = commands.add_parser("lint", help="validate scenario files without running them")
     lint.add_argument("paths", nargs="+", metavar="PATH")
     lint.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
@@ -78,34 +100,60 @@ def main(argv: list[str] | None = None) -> int:
         scenarios += variants
         if args.command == "lint":
             print(f"{path}: ok" + (f" ({len(variants)} variants)" if len(variants) > 1 else ""))
-    if args.command == "lint":
+    if args.command == "lint" or not scenarios:
         return status
-    for scenario in scenarios:
-        status = max(status, _run_one(scenario, args.out))
-    return status
-
-
-def _run_one(scenario, out_root: Path) -> int:
     try:
-        result = run(scenario)
-    except RobotModelError as exc:
-        print(f"{scenario.name}: {exc}", file=sys.stderr)
+        return max(status, _batch(args, scenarios))
+    except KeyboardInterrupt:
+        print(
+            "interrupted: the results already written are complete; the others were not started",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+
+
+def _batch(args, scenarios) -> int:
+    jobs = jobs_for(scenarios, args.seeds, args.out)
+    results = run_jobs(jobs, args.jobs, on_done=lambda r: print(_job_line(r), flush=True))
+    outcomes = judge(scenarios, results)
+    comparisons, problems = {}, []
+    for outcome in outcomes:
+        baseline = getattr(args, "baselines", None) and args.baselines / f"{outcome.name}.json"
+        if args.command == "bless" and outcome.summary is not None:
+            write_baseline(baseline, outcome.name, len(outcome.results), outcome.summary)
+            print(f"blessed {baseline}")
+        elif args.command == "check" and outcome.summary is not None:
+            if baseline.is_file():
+                content = json.loads(baseline.read_text(encoding="utf-8"))
+                comparisons[outcome.name] = compare(content, outcome.summary, outcome.scenario.tolerances)
+            else:
+                problems.append(f"{outcome.name}: no baseline {baseline} (make one with: runner bless)")
+    report = rows(outcomes, comparisons)
+    print(table(report))
+    for problem in problems:
+        print(problem, file=sys.stderr)
+    for row in report:
+        row["missing_baseline"] = any(p.startswith(f"{row['scenario']}: ") for p in problems)
+    if args.junit:
+        write_report(args.junit, junit(report))
+    if args.json:
+        write_report(args.json, json.dumps({"rows": report, "problems": problems}, indent=2) + "\n")
+    if args.markdown:
+        write_report(args.markdown, markdown(report))
+    if any(o.invalid for o in outcomes):
         return EXIT_INVALID
-    except RunnerError as exc:
-        print(f"{scenario.name}: failed: {exc}", file=sys.stderr)
-        return EXIT_FAILED
-    out = result.write(out_root)
-    print(_summary(result, out))
-    return EXIT_OK
+    return EXIT_FAILED if problems or any(r["status"] != "passed" for r in report) else EXIT_OK
 
 
-def _summary(result, out: Path) -> str:
+def _job_line(result: JobResult) -> str:
+    if result.metrics is None:
+        return f"{result.job_name}: failed: {result.failure}"
     robots = ", ".join(
-        f"{name} rms {m['rms_position_error'] * 100:.2f} cm, final {m['final_position_error'] * 100:.2f} cm"
-        for name, m in result.metrics["robots"].items()
+        f"{name} rms {m['rms_position_error'] * 100:.2f} cm" for name, m in result.metrics["robots"].items()
     )
-    sim, wall = result.scenario.duration, result.wall_time
-    return f"{result.scenario.name}: {sim:g} s in {wall:.2f} s ({sim / wall:.0f}x): {robots} -> {out}/"
+    failure = f" [{result.failure}]" if result.failure else ""
+    where = f" -> {result.out_dir}/" if result.out_dir else ""
+    return f"{result.job_name}: {result.wall_time:.2f} s: {robots}{failure}{where}"
 
 
 if __name__ == "__main__":

@@ -11,18 +11,22 @@ from __future__ import annotations
 
 import difflib
 import functools
+import re
 from pathlib import Path
-from typing import Annotated, Any, Union
+from typing import Annotated, Any, Literal, Union
 
 from pydantic import BeforeValidator, Field, PositiveFloat, ValidationError, field_validator, model_validator
 
 from runner.assets import BUNDLED_URDF
 from runner.compose import apply_overrides, expand_matrix, load_document
 from runner.control import ControllerConfig
+from runner.criteria import SCENARIO_METRICS, Criterion
 from runner.disturbances import DISTURBANCE_KINDS
 from runner.errors import ScenarioError
 from runner.estimation import ESTIMATORS, TruthConfig
+from runner.metrics import ROBOT_METRICS
 from runner.paths import PATH_KINDS, SpeedProfile
+from runner.regress import Tolerance
 from runner.schema_base import Strict
 from runner.sensors import SensorsConfig
 from runner.yamlsource import Loc, YamlSource, dotted
@@ -56,6 +60,9 @@ Color = Annotated[
     BeforeValidator(lambda value: COLORS.get(value, value) if isinstance(value, str) else value),
 ]
 
+RobotMetric = Literal[tuple(m for m in ROBOT_METRICS if m != "disturbances")]
+Metric = Literal[tuple(m for m in ROBOT_METRICS if m != "disturbances") + SCENARIO_METRICS]
+
 #: Keys whose string values are file names, resolved against the file that wrote them.
 FILE_KEYS = ("urdf", "file")
 
@@ -82,6 +89,9 @@ class RobotSpec(Strict):
     controller: ControllerConfig = ControllerConfig()
     sensors: SensorsConfig = SensorsConfig()
     estimator: EstimatorSpec = TruthConfig()
+    criteria: dict[RobotMetric, Criterion] = Field(
+        default_factory=dict, description="pass/fail bounds on this robot's metrics (override the scenario's)"
+    )
 
     @field_validator("urdf")
     @classmethod
@@ -134,6 +144,13 @@ class Scenario(Strict):
     disturbances: list[DisturbanceSpec] = Field(default_factory=list)
     metrics: MetricsConfig = MetricsConfig()
     guards: GuardsConfig = GuardsConfig()
+    criteria: dict[Metric, Criterion] = Field(
+        default_factory=dict, description="pass/fail bounds on metrics, for every robot (or the scenario)"
+    )
+    tolerances: dict[Metric, Tolerance] = Field(
+        default_factory=dict, description="how far metrics may move from their baseline (runner check)"
+    )
+    seeds: int = Field(1, ge=1, description="run this many seeds (seed, seed + 1, ...); compare medians")
     variant: dict[str, Any] = Field(default_factory=dict, description="set by matrix: this variant's values")
 
     @model_validator(mode="after")
@@ -269,7 +286,13 @@ def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
     elif kind in _BOUNDS:
         what = f"must be {_BOUNDS[kind]} {ctx[_BOUNDS_CTX[kind]]} (got {got!r})"
     elif kind == "literal_error":
-        what = f"must be one of {ctx['expected']} (got {got!r})"
+        options = re.findall(r"'([^']*)'", ctx["expected"])
+        close = difflib.get_close_matches(str(got), options, n=1)
+        what = (
+            f"did you mean {close[0]!r}? (got {got!r})"
+            if close
+            else f"must be one of {ctx['expected']} (got {got!r})"
+        )
     elif kind == "union_tag_invalid":
         what = f"unknown type {ctx['tag']!r}; expected one of {ctx['expected_tags']}"
     elif kind == "union_tag_not_found":
