@@ -149,7 +149,9 @@ def _job_line(result: JobResult) -> str:
     if result.metrics is None:
         return f"{result.job_name}: failed: {result.failure}"
     robots = ", ".join(
-        f"{name} rms {m['rms_position_error'] * 100:.2f} cm" for name, m in result.metrics["robots"].items()
+        f"{name} rms "
+        + ("-" if m["rms_position_error"] is None else f"{m['rms_position_error'] * 100:.2f} cm")
+        for name, m in result.metrics["robots"].items()
     )
     failure = f" [{result.failure}]" if result.failure else ""
     where = f" -> {result.out_dir}/" if result.out_dir else ""
