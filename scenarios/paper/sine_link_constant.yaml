@@ -1,0 +1,5 @@
+# Table 1, constant gain, over the paper's networked link: every command arrives 0.2 s late.
+extends: sine_constant.yaml
+name: sine_link_constant
+disturbances:
+  - {type: link, latency: 0.2}
