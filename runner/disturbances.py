@@ -13,7 +13,7 @@ from typing import Literal
 
 from pydantic import Field, NonNegativeFloat, PositiveFloat, model_validator
 
-from runner.schema_base import Strict
+from runner.schema_base import Registry, Strict
 
 
 class Zone(Strict):
@@ -36,16 +36,8 @@ class Zone(Strict):
         return abs(x - cx) <= 0.5 * self.size[0] and abs(y - cy) <= 0.5 * self.size[1]
 
 
-DISTURBANCE_KINDS: dict[str, type] = {}
-
-
-def register_disturbance(cls):
-    """Class decorator: make a disturbance kind available under its `type:` name (refuses duplicates)."""
-    name = cls.model_fields["type"].default
-    if name in DISTURBANCE_KINDS:
-        raise ValueError(f"disturbance type {name!r} is registered twice")
-    DISTURBANCE_KINDS[name] = cls
-    return cls
+DISTURBANCE_KINDS = Registry("disturbance")
+register_disturbance = DISTURBANCE_KINDS.register
 
 
 class RobotDisturbance(Strict):

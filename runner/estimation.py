@@ -8,7 +8,6 @@ returns. An estimator kind is a config class (its `type:` and options) registere
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -18,7 +17,7 @@ from runner.control import Pose
 from runner.drive import DriveGeometry
 from runner.ekf import EkfConfig, EkfEstimator, EkfNoise, encoder_quantisation_std
 from runner.ekf_models import dead_reckoning_step
-from runner.schema_base import Strict
+from runner.schema_base import Registry, Strict
 from runner.sensors import EncoderReading, FixReading, GyroReading, SensorsConfig
 
 
@@ -55,6 +54,10 @@ class TruthEstimator:
     covariance = None
     last_updates: tuple = ()
 
+    @classmethod
+    def build(cls, config: TruthConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+        return cls()
+
     def update(self, measurements: Measurements) -> Pose:
         return measurements.truth
 
@@ -64,6 +67,12 @@ class OdometryEstimator:
 
     covariance = None
     last_updates: tuple = ()
+
+    @classmethod
+    def build(cls, config: OdometryConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+        """Dead reckoning with the URDF's wheel radius and the odometry model's track width."""
+        track = odometry_track_width(geometry, sensors)
+        return cls(initial, geometry.wheel_radius, track, sensors.encoders.ticks_per_rev)
 
     def __init__(self, initial: Pose, wheel_radius: float, track_width: float, ticks_per_rev: int):
         self.pose = initial
@@ -89,6 +98,10 @@ class EkfFusion:
     gyro, then the fixes (a late fix is rolled back to its time by the EKF). A reading timed after the
     last encoder reading waits for the next tick. `last_updates` holds this tick's UpdateResults.
     """
+
+    @classmethod
+    def build(cls, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+        return cls(config, initial, geometry, sensors)
 
     def __init__(self, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
         self.ekf = EkfEstimator(
@@ -154,16 +167,8 @@ def ekf_noise(geometry: DriveGeometry, sensors: SensorsConfig) -> EkfNoise:
 #: A 3 x 3 NaN covariance, recorded for estimators that do not have one.
 NO_COVARIANCE = np.full((3, 3), np.nan)
 
-Builder = Callable[..., object]
-ESTIMATORS: dict[str, tuple[type[Strict], Builder]] = {}
-
-
-def register_estimator(config_class: type[Strict], builder: Builder) -> None:
-    """Make an estimator kind available under its config's `type:` name (refuses duplicates)."""
-    name = config_class.model_fields["type"].default
-    if name in ESTIMATORS:
-        raise ValueError(f"estimator type {name!r} is registered twice")
-    ESTIMATORS[name] = (config_class, builder)
+#: Estimator kinds: type name -> (config class, estimator class); see `build_estimator`.
+ESTIMATORS = Registry("estimator")
 
 
 def odometry_track_width(geometry: DriveGeometry, sensors: SensorsConfig) -> float:
@@ -173,19 +178,9 @@ def odometry_track_width(geometry: DriveGeometry, sensors: SensorsConfig) -> flo
 
 def build_estimator(config: Strict, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
     """The estimator for `config`, starting from the known initial pose."""
-    return ESTIMATORS[config.type][1](config, initial, geometry, sensors)
+    return ESTIMATORS[config.type][1].build(config, initial, geometry, sensors)
 
 
-register_estimator(TruthConfig, lambda config, initial, geometry, sensors: TruthEstimator())
-register_estimator(
-    OdometryConfig,
-    lambda config, initial, geometry, sensors: OdometryEstimator(
-        initial,
-        geometry.wheel_radius,
-        odometry_track_width(geometry, sensors),
-        sensors.encoders.ticks_per_rev,
-    ),
-)
-
-
-register_estimator(EkfSpec, EkfFusion)
+ESTIMATORS.register(TruthConfig, (TruthConfig, TruthEstimator))
+ESTIMATORS.register(OdometryConfig, (OdometryConfig, OdometryEstimator))
+ESTIMATORS.register(EkfSpec, (EkfSpec, EkfFusion))

@@ -16,7 +16,7 @@ from pydantic import Field, PositiveFloat, PrivateAttr, model_validator
 from scipy.interpolate import CubicSpline
 
 from runner.geometry import wrap_angle
-from runner.schema_base import Strict
+from runner.schema_base import Registry, Strict
 
 _MIN_SPEED_SQ = 1e-12  # (m/s)^2: below this eq 5 is undefined and w_r is taken as 0
 
@@ -53,16 +53,8 @@ def feedforward(x, y, dx, dy, ddx, ddy, reverse: bool = False, tangent=None) -> 
     return Reference(x, y, theta, v, w, dx, dy)
 
 
-PATH_KINDS: dict[str, type[PathBase]] = {}
-
-
-def register_path(cls: type[PathBase]) -> type[PathBase]:
-    """Class decorator: make a path kind available under its `type:` name (refuses duplicates)."""
-    name = cls.model_fields["type"].default
-    if name in PATH_KINDS:
-        raise ValueError(f"path type {name!r} is registered twice")
-    PATH_KINDS[name] = cls
-    return cls
+PATH_KINDS = Registry("path")
+register_path = PATH_KINDS.register
 
 
 class SpeedProfile(Strict):

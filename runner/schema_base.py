@@ -11,6 +11,26 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+class Registry(dict):
+    """The kinds of one component chosen by `type:` in YAML (paths, disturbances, estimators).
+
+    Maps each kind's name (its config class's `type` default) to what builds it; refuses duplicates,
+    so a new kind is one class registered in one file.
+    """
+
+    def __init__(self, what: str):
+        super().__init__()
+        self.what = what
+
+    def register(self, config_class: type[Strict], entry=None):
+        """Register `config_class` (with `entry`, default the class itself); usable as a decorator."""
+        name = config_class.model_fields["type"].default
+        if name in self:
+            raise ValueError(f"{self.what} type {name!r} is registered twice")
+        self[name] = config_class if entry is None else entry
+        return config_class
+
+
 def check_whole_physics_steps(period: float, info: ValidationInfo, what: str) -> None:
     """Refuse a period (s) that is not a whole number of physics steps.
 
