@@ -7,8 +7,8 @@ import pytest
 
 import runner
 from runner.control import Pose
-from runner.estimation import Measurements, OdometryEstimator
 from runner.ekf_models import dead_reckoning_step
+from runner.estimation import Measurements, OdometryEstimator
 from runner.scenario import load_scenario
 from runner.sensors import EncoderReading
 

@@ -69,7 +69,7 @@ def test_name_defaults_to_the_file_stem(write_yaml):
         ),
         (
             ("  initial_pose", "  wibble: 1\n  initial_pose"),
-            "s.yaml:4:3: robot.wibble: unknown key (allowed: color, estimator, initial_pose, "
+            "s.yaml:4:3: robot.wibble: unknown key (allowed: color, criteria, estimator, initial_pose, "
             "left_wheel_joint, name, right_wheel_joint, sensors, speed_profile, urdf)",
         ),
         (("period: 20", "period: 20\n  speed: 1"), "s.yaml:5:1: path: give speed or period, not both"),
@@ -126,7 +126,8 @@ robots:
         f"{path}:8:37: robots[1].sensors.encoders.scale_eror: unknown key; did you mean 'scale_error'?",
         f"{path}:9:14: robots[1].sensors.gyro.rate: the sample period must be a whole number of physics "
         "steps of 1/240 s (got 0.142857 s = 34.2857 steps)",
-        f"{path}:10:5: robots[1].estimator: unknown type 'odometri'; expected one of 'truth', 'odometry', 'ekf'",
+        f"{path}:10:5: robots[1].estimator: unknown type 'odometri'; "
+        "expected one of 'truth', 'odometry', 'ekf'",
     ]
 
 
