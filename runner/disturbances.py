@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import Field, NonNegativeFloat, PositiveFloat, model_validator
+from pydantic import Field, NonNegativeFloat, PositiveFloat, ValidationInfo, field_validator, model_validator
 
 from runner.schema_base import Registry, Strict
 
@@ -47,6 +47,14 @@ class RobotDisturbance(Strict):
     at: NonNegativeFloat | None = Field(None, description="start time, s")
     zone: Zone | None = Field(None, description="start when the robot's axle midpoint first enters it")
     duration: PositiveFloat | None = Field(None, description="how long it lasts, s; default: to the end")
+
+    @field_validator("robot")
+    @classmethod
+    def _robot_exists(cls, robot: str | None, info: ValidationInfo) -> str | None:
+        names = (info.context or {}).get("robot_names")
+        if robot is not None and names is not None and robot not in names:
+            raise ValueError(f"no robot named {robot!r} (robots: {', '.join(map(str, names))})")
+        return robot
 
     @model_validator(mode="after")
     def _one_trigger(self) -> RobotDisturbance:

@@ -55,10 +55,19 @@ COLORS = {
     "gray": (0.50, 0.50, 0.50),
     "black": (0.05, 0.05, 0.05),
 }
-Color = Annotated[
-    tuple[float, float, float],
-    BeforeValidator(lambda value: COLORS.get(value, value) if isinstance(value, str) else value),
-]
+
+
+def _named_color(value):
+    if not isinstance(value, str):
+        return value
+    if value not in COLORS:
+        close = difflib.get_close_matches(value, COLORS, n=1)
+        hint = f"did you mean {close[0]!r}?" if close else f"give [r, g, b] or one of {', '.join(COLORS)}"
+        raise ValueError(f"unknown colour {value!r}; {hint}")
+    return COLORS[value]
+
+
+Color = Annotated[tuple[float, float, float], BeforeValidator(_named_color)]
 
 RobotMetric = Literal[tuple(m for m in ROBOT_METRICS if m != "disturbances")]
 Metric = Literal[tuple(m for m in ROBOT_METRICS if m != "disturbances") + SCENARIO_METRICS]
@@ -154,14 +163,10 @@ class Scenario(Strict):
     variant: dict[str, Any] = Field(default_factory=dict, description="set by matrix: this variant's values")
 
     @model_validator(mode="after")
-    def _names_agree(self) -> Scenario:
+    def _unique_robot_names(self) -> Scenario:
         names = [r.name for r in self.robots]
         if len(set(names)) != len(names):
             raise ValueError(f"robot names must be unique (got {names})")
-        for disturbance in self.disturbances:
-            robot = getattr(disturbance, "robot", None)
-            if robot is not None and robot not in names:
-                raise ValueError(f"a {disturbance.type} names robot {robot!r}, which is not one of {names}")
         return self
 
     def steps_per_tick(self, robot: RobotSpec) -> int:
@@ -183,6 +188,7 @@ class Scenario(Strict):
 
 
 _SHORT_FORM = ("robot", "path", "controller")
+_INTERNAL_KEYS = ("variant",)  # set by the loader, not written by users
 
 
 def load_scenarios(path: str | Path, overrides: list[str] = ()) -> list[Scenario]:
@@ -219,7 +225,8 @@ def _validate(source: YamlSource, variant: dict) -> tuple[Scenario | None, list]
     data["variant"] = variant
     _resolve_files(data, source, to_user, ())
     try:
-        scenario = Scenario.model_validate(data, context={"physics_hz": data.get("physics_hz", PHYSICS_HZ)})
+        context = {"physics_hz": data.get("physics_hz", PHYSICS_HZ), "robot_names": _robot_names(data)}
+        scenario = Scenario.model_validate(data, context=context)
         return scenario.with_colors(), []
     except ValidationError as exc:
         problems = [_describe(data, err, to_user) for err in exc.errors()]
@@ -228,6 +235,14 @@ def _validate(source: YamlSource, variant: dict) -> tuple[Scenario | None, list]
         mark = source.mark(to_user(loc))
         located.append(((mark.origin, mark.line, mark.column), f"{mark}: {dotted(to_user(loc))}: {msg}"))
     return None, located
+
+
+def _robot_names(data: dict) -> list[str] | None:
+    """The robot names the data gives (defaults included), for checking names that refer to them."""
+    robots = data.get("robots")
+    if not isinstance(robots, list):
+        return None
+    return [r.get("name", "robot") if isinstance(r, dict) else None for r in robots]
 
 
 def _resolve_files(node, source: YamlSource, to_user, loc: Loc) -> None:
@@ -277,10 +292,15 @@ def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
         allowed = [
             k for k in _allowed_keys(data, mapping) if to_user(mapping + (k,))[:-1] == to_user(mapping)
         ]
+        if mapping == () and to_user(("robots", 0)) != ("robots", 0):  # the short form's top level
+            allowed = sorted({*allowed, *_SHORT_FORM} - {"robots"})
+        allowed = [k for k in allowed if k not in _INTERNAL_KEYS]
         close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
         what = "unknown key" + (
             f"; did you mean {close[0]!r}?" if close else f" (allowed: {', '.join(allowed)})"
         )
+    elif kind == "string_pattern_mismatch" and ctx.get("pattern") == _NAME:
+        what = f"may only hold letters, digits and _ . = - (got {got!r})"
     elif kind == "missing":
         what = "required key is missing"
     elif kind in _BOUNDS:

@@ -1,0 +1,2 @@
+duration: 5
+robot: {initial_pose: {x: 1}}
