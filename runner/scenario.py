@@ -329,9 +329,17 @@ _BOUNDS_CTX = {"greater_than": "gt", "greater_than_equal": "ge", "less_than": "l
 
 
 def _data_loc(data, loc: tuple, keep_last: bool) -> Loc:
-    """Drop pydantic's extra segments (union tags, validator names) so `loc` indexes `data`."""
-    out, node = [], data
+    """Drop pydantic's extra segments (union tags, validator names) so `loc` indexes `data`.
+
+    A discriminated union puts the member's tag right after the item it validates; it is skipped
+    there even when a field of the same name exists (a `force` disturbance has a `force` field).
+    """
+    out, node, tag = [], data, None
     for i, seg in enumerate(loc):
+        if seg == tag:
+            tag = None
+            continue
+        tag = None
         if (
             isinstance(node, dict)
             and seg in node
@@ -341,6 +349,7 @@ def _data_loc(data, loc: tuple, keep_last: bool) -> Loc:
         ):
             out.append(seg)
             node = node[seg]
+            tag = node.get("type") if isinstance(node, dict) else None
         elif keep_last and i == len(loc) - 1:
             out.append(seg)
     return tuple(out)
