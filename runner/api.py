@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,11 +29,14 @@ class Result:
         return write_results(Path(out_root) / self.scenario.name, self.trace, self.metrics, info)
 
 
-def run(scenario: Scenario | str | Path) -> Result:
-    """Simulate a scenario (a loaded Scenario or the path of its YAML file)."""
+def run(scenario: Scenario | str | Path, progress: Callable[[float], None] | None = None) -> Result:
+    """Simulate a scenario (a loaded Scenario or the path of its YAML file).
+
+    `progress(t)`, if given, hears the simulated time (s) once per simulated second.
+    """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     start = time.perf_counter()
-    trace = engine.run(scenario)
+    trace = engine.run(scenario, progress)
     wall = time.perf_counter() - start
     return Result(scenario, trace, compute_metrics(trace), wall)

@@ -8,6 +8,7 @@ keeps every folder already written.
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 import os
 import time
@@ -20,6 +21,7 @@ from pathlib import Path
 from runner.api import run
 from runner.criteria import Verdict, evaluate
 from runner.errors import RobotModelError
+from runner.progress import bar
 from runner.regress import summarise
 from runner.scenario import Scenario
 
@@ -31,6 +33,7 @@ class Job:
     scenario: Scenario
     group: str  # the variant's name: seeds of one variant share it
     out_root: Path | None
+    show_progress: bool = False  # a bar over simulated time (only when jobs run in this process)
 
 
 @dataclass
@@ -103,7 +106,8 @@ def run_job(job: Job) -> JobResult:
     scenario = job.scenario
     start = time.perf_counter()
     try:
-        result = run(scenario)
+        with bar(scenario.duration if job.show_progress else 0, scenario.name, "s") as update:
+            result = run(scenario, update if job.show_progress else None)
         out = result.write(job.out_root) if job.out_root is not None else None
         failure = result.trace.failure
         metrics, invalid = result.metrics, False
@@ -136,16 +140,21 @@ def run_jobs(
 
     if workers <= 1 or len(jobs) <= 1:
         for index, job in enumerate(jobs):
-            finish(index, run_job(job))
+            finish(index, run_job(dataclasses.replace(job, show_progress=True)))
         return [done[i] for i in range(len(jobs))]
     context = multiprocessing.get_context("forkserver")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    with (
+        ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool,
+        bar(len(jobs), "runs", "run") as update,
+    ):
         pending = {pool.submit(run_job, job): i for i, job in enumerate(jobs)}
         try:
             while pending:
                 finished, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for future in finished:
                     finish(pending.pop(future), future.result())
+                if update:
+                    update(len(done))
         except KeyboardInterrupt:
             pool.shutdown(wait=False, cancel_futures=True)
             raise

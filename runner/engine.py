@@ -9,6 +9,7 @@ Between ticks the command is held (zero-order hold).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -129,10 +130,11 @@ class Agent:
         self.tick_count += 1
 
 
-def run(scenario: Scenario) -> Trace:
+def run(scenario: Scenario, progress: Callable[[float], None] | None = None) -> Trace:
     """Simulate `scenario` and return its Trace. Deterministic: same scenario, same Trace, bit for bit.
 
     A run that trips a divergence guard ends there; its Trace holds the ticks up to it and says why.
+    `progress(t)` is called with the simulated time (s) once per simulated second.
     """
     physics_steps = round(scenario.duration * scenario.physics_hz)
     events: list[dict] = []
@@ -146,8 +148,11 @@ def run(scenario: Scenario) -> Trace:
             agents.append(Agent(spec, scenario, body, ticks))
         schedule = Schedule(scenario.disturbances, agents, world, events)
         try:
+            second = round(scenario.physics_hz)
             for step in range(physics_steps):
                 t = step / scenario.physics_hz
+                if progress is not None and step % second == 0:
+                    progress(t)
                 schedule.before_step(step, t)
                 for agent in agents:
                     agent.sense(step, t)

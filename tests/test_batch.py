@@ -62,10 +62,10 @@ def test_a_failing_scenario_does_not_take_the_batch_down(suite, tmp_path, capsys
 def test_a_crash_is_an_error_with_its_reason_and_junit_stays_well_formed(suite, tmp_path, monkeypatch):
     real = batch.run
 
-    def crash_on_b(scenario):
+    def crash_on_b(scenario, progress=None):
         if scenario.name == "b":
             raise ZeroDivisionError("boom")
-        return real(scenario)
+        return real(scenario, progress)
 
     monkeypatch.setattr(batch, "run", crash_on_b)
     junit, summary = tmp_path / "j.xml", tmp_path / "s.json"
