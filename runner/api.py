@@ -23,10 +23,32 @@ class Result:
     metrics: dict
     wall_time: float
 
-    def write(self, out_root: str | Path = "videos") -> Path:
-        """Write the results folder `out_root/<name>/` and return its path."""
+    def write(
+        self, out_root: str | Path = "videos", video_progress=None, video_jobs: int | None = None
+    ) -> Path:
+        """Write the results folder `out_root/<name>/` and return its path.
+
+        With the scenario's `video.enabled` it holds `<name>.mp4`, with `figures` the figures; `video_jobs`
+        overrides the video's render processes, `video_progress(done, total)` hears its frames.
+        """
         info = run_info(self.wall_time, self.scenario.duration)
-        return write_results(Path(out_root) / self.scenario.name, self.trace, self.metrics, info)
+        config = self.scenario.video
+        if video_jobs is not None:
+            config = config.model_copy(update={"jobs": video_jobs})
+
+        def media(folder: Path) -> None:
+            video = folder / f"{self.scenario.name}.mp4"
+            if config.enabled:
+                from runner.video import render_video
+
+                info["video"] = {**render_video(self.trace, video, config=config, progress=video_progress),
+                                 "path": video.name}  # fmt: skip
+            if self.scenario.figures:
+                from runner.plots import write_figures
+
+                write_figures(self.trace, folder)
+
+        return write_results(Path(out_root) / self.scenario.name, self.trace, self.metrics, info, media)
 
 
 def run(scenario: Scenario | str | Path, progress: Callable[[float], None] | None = None) -> Result:

@@ -108,7 +108,13 @@ def run_job(job: Job) -> JobResult:
     try:
         with bar(scenario.duration if job.show_progress else 0, scenario.name, "s") as update:
             result = run(scenario, update if job.show_progress else None)
-        out = result.write(job.out_root) if job.out_root is not None else None
+        out = None
+        if job.out_root is not None:
+            # Alone, a run's video may use the idle cores; in a parallel batch the runs share them.
+            frames = round(scenario.duration * scenario.video.fps) if job.show_progress else 0
+            with bar(frames, f"{scenario.name} video", "frame") as shown:
+                on_frame = (lambda done, total: shown(done)) if shown else None
+                out = result.write(job.out_root, on_frame, None if job.show_progress else 1)
         failure = result.trace.failure
         metrics, invalid = result.metrics, False
     except RobotModelError as exc:
@@ -179,3 +185,24 @@ def judge(scenarios: list[Scenario], results: list[JobResult]) -> list[Outcome]:
 def default_workers() -> int:
     """One worker per core."""
     return os.cpu_count() or 1
+
+
+def comparison_figures(outcomes: list[Outcome], out_root: Path) -> list[Path]:
+    """For each group of two or more variants, figures with all of them overlaid (their first seeds),
+    in `out_root/compare-<group>/`; variants without a written run are left out."""
+    from runner.plots import write_comparison_figures
+    from runner.trace import Trace
+
+    groups: dict[str, list[tuple[str, Trace]]] = {}
+    for outcome in outcomes:
+        group = outcome.scenario.group
+        folder = next((r.out_dir for r in outcome.results if r.out_dir), None)
+        if group is None or folder is None or not outcome.scenario.figures:
+            continue
+        label = outcome.name.removeprefix(f"{group}__")
+        groups.setdefault(group, []).append((label, Trace.load_npz(Path(folder) / "trace.npz")))
+    written = []
+    for group, traces in groups.items():
+        if len(traces) > 1:
+            written += write_comparison_figures(traces, out_root / f"compare-{group}")
+    return written

@@ -3,6 +3,7 @@
     runner [run] PATH... [options]   simulate scenarios, write their results (the default command)
     runner bless PATH... [options]   ... and write their metrics as baselines/<name>.json
     runner check PATH... [options]   ... and compare their metrics with those baselines
+    runner render DIR...             re-render the video of results folders from their trace
     runner lint PATH...              validate without running
     runner schema                    print the scenario JSON Schema
 
@@ -19,14 +20,17 @@ import json
 import sys
 from pathlib import Path
 
-from runner.batch import JobResult, default_workers, jobs_for, judge, run_jobs
+import yaml
+
+from runner.batch import JobResult, comparison_figures, default_workers, jobs_for, judge, run_jobs
 from runner.errors import ScenarioError
+from runner.progress import bar
 from runner.regress import compare, write_baseline
 from runner.report import junit, markdown, rows, table, write_report
 from runner.scenario import json_schema, load_scenarios
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
-COMMANDS = ("run", "bless", "check", "lint", "schema")
+COMMANDS = ("run", "bless", "check", "render", "lint", "schema")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -52,6 +56,7 @@ def _parser() -> argparse.ArgumentParser:
         cmd.add_argument(
             "--seeds", type=int, default=None, help="seeds per variant (default: the scenario's)"
         )
+        _video_options(cmd)
         cmd.add_argument("--junit", type=Path, help="write a JUnit XML report")
         cmd.add_argument("--json", type=Path, help="write a JSON summary")
         cmd.add_argument("--markdown", type=Path, help="write a Markdown table")
@@ -59,11 +64,42 @@ def _parser() -> argparse.ArgumentParser:
             cmd.add_argument(
                 "--baselines", type=Path, default=Path("baselines"), help="(default: baselines/)"
             )
+    render = commands.add_parser("render", help="re-render the video of results folders from their trace.npz")
+    render.add_argument("folders", nargs="+", type=Path, metavar="DIR", help="videos/<name>/ folders")
+    _video_options(render, switch=False)
     lint = commands.add_parser("lint", help="validate scenario files without running them")
     lint.add_argument("paths", nargs="+", metavar="PATH")
     lint.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     commands.add_parser("schema", help="print the JSON Schema of scenario files")
     return parser
+
+
+def _video_options(cmd: argparse.ArgumentParser, switch: bool = True) -> None:
+    if switch:
+        cmd.add_argument("--no-video", action="store_true", help="write no video")
+        cmd.add_argument("--no-figures", action="store_true", help="write no figures")
+    cmd.add_argument("--video-size", metavar="WxH", help="video frame size, e.g. 1280x720")
+    cmd.add_argument("--fps", type=float, help="video frames per second of simulated time")
+    cmd.add_argument("--camera", choices=("overview", "follow", "top"), help="video camera")
+
+
+def _video_flags(args) -> dict:
+    """The video flags given, as keys of the scenario's `video:` block."""
+    given = {
+        "enabled": False if getattr(args, "no_video", False) else None,
+        "size": args.video_size,
+        "fps": args.fps,
+        "camera": args.camera,
+    }
+    return {key: value for key, value in given.items() if value is not None}
+
+
+def _video_overrides(args) -> list[str]:
+    """The video flags as `--set` assignments."""
+    return [
+        f"video.{key}={str(value).lower() if isinstance(value, bool) else value}"
+        for key, value in _video_flags(args).items()
+    ]
 
 
 def scenario_files(paths: list[str]) -> list[Path]:
@@ -89,10 +125,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "schema":
         print(json.dumps(json_schema(), indent=2))
         return EXIT_OK
+    if args.command == "render":
+        return _render(args)
+    overrides = list(args.overrides)
+    if args.command != "lint":
+        overrides += _video_overrides(args) + (["figures=false"] if args.no_figures else [])
     scenarios, status = [], EXIT_OK
     for path in scenario_files(args.paths):
         try:
-            variants = load_scenarios(path, args.overrides)
+            variants = load_scenarios(path, overrides)
         except ScenarioError as exc:
             print(exc, file=sys.stderr)
             status = EXIT_INVALID
@@ -116,6 +157,8 @@ def _batch(args, scenarios) -> int:
     jobs = jobs_for(scenarios, args.seeds, args.out)
     results = run_jobs(jobs, args.jobs, on_done=lambda r: print(_job_line(r), flush=True))
     outcomes = judge(scenarios, results)
+    for folder in sorted({p.parent for p in comparison_figures(outcomes, args.out)}):
+        print(f"comparison figures -> {folder}/")
     comparisons, problems = {}, []
     for outcome in outcomes:
         baseline = getattr(args, "baselines", None) and args.baselines / f"{outcome.name}.json"
@@ -143,6 +186,24 @@ def _batch(args, scenarios) -> int:
     if any(o.invalid for o in outcomes):
         return EXIT_INVALID
     return EXIT_FAILED if problems or any(r["status"] != "passed" for r in report) else EXIT_OK
+
+
+def _render(args) -> int:
+    """`runner render DIR...`: the video again from each folder's trace, with the flags' changes."""
+    from runner.video import VideoConfig, VideoError, render_results_dir
+
+    status = EXIT_OK
+    for folder in args.folders:
+        try:
+            resolved = yaml.safe_load((folder / "scenario.resolved.yaml").read_text(encoding="utf-8"))
+            config = VideoConfig.model_validate({**resolved["video"], **_video_flags(args), "enabled": True})
+            with bar(round(resolved["duration"] * config.fps), f"{folder.name} video", "frame") as shown:
+                path = render_results_dir(folder, config, progress=(lambda d, t: shown(d)) if shown else None)
+            print(f"{folder}: rendered {path}")
+        except (OSError, ValueError, VideoError) as exc:
+            print(f"{folder}: cannot render: {exc}", file=sys.stderr)
+            status = EXIT_INVALID
+    return status
 
 
 def _job_line(result: JobResult) -> str:

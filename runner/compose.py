@@ -136,7 +136,9 @@ def expand_matrix(source: YamlSource) -> list[tuple[dict, YamlSource]]:
             variant[key] = values[index]
         suffix = "__".join(f"{label}={_UNSAFE_NAME.sub('_', str(variant[key]))}"
                            for label, (key, _, _) in zip(labels, axes, strict=True))  # fmt: skip
-        variant_source.data["name"] = f"{base.get('name', source.path.stem)}__{suffix}"
+        name = base.get("name", source.path.stem)
+        variant_source.data["name"] = f"{name}__{suffix}"
+        variant_source.data.setdefault("group", name)
         variants.append((variant, variant_source))
     return variants
 

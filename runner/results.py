@@ -31,8 +31,14 @@ def write_atomically(path: Path, write: Callable[[Path], None]) -> None:
         tmp.unlink(missing_ok=True)
 
 
-def write_results(out_dir: Path, trace: Trace, metrics: dict, run_info: dict) -> Path:
-    """Write the results folder `out_dir` (replacing an older one) and return it."""
+def write_results(
+    out_dir: Path, trace: Trace, metrics: dict, run_info: dict, extras: Callable[[Path], None] | None = None
+) -> Path:
+    """Write the results folder `out_dir` (replacing an older one) and return it.
+
+    `extras(folder)` may add files (video, figures), and entries to `run_info`, before the folder is
+    swapped in.
+    """
     out_dir = Path(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     staging = out_dir.with_name(f".{out_dir.name}.partial-{os.getpid()}")
@@ -42,9 +48,11 @@ def write_results(out_dir: Path, trace: Trace, metrics: dict, run_info: dict) ->
         trace.write_csv(staging / "timeseries.csv")
         trace.save_npz(staging / "trace.npz")
         _write_json(staging / "metrics.json", metrics)
-        _write_json(staging / "run.json", run_info)
         with open(staging / "scenario.resolved.yaml", "w", encoding="utf-8") as out:
             yaml.safe_dump(trace.scenario, out, sort_keys=False)
+        if extras is not None:
+            extras(staging)
+        _write_json(staging / "run.json", run_info)  # last: extras may add to it (the video's timing)
         _swap_in(staging, out_dir)
     finally:
         shutil.rmtree(staging, ignore_errors=True)

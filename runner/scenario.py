@@ -29,6 +29,7 @@ from runner.paths import PATH_KINDS, SpeedProfile
 from runner.regress import Tolerance
 from runner.schema_base import Strict
 from runner.sensors import SensorsConfig
+from runner.video import VideoConfig
 from runner.yamlsource import Loc, YamlSource, dotted
 
 _NAME = r"^[A-Za-z0-9_.=-]+$"
@@ -160,6 +161,11 @@ class Scenario(Strict):
         default_factory=dict, description="how far metrics may move from their baseline (runner check)"
     )
     seeds: int = Field(1, ge=1, description="run this many seeds (seed, seed + 1, ...); compare medians")
+    video: VideoConfig = VideoConfig()
+    figures: bool = Field(True, description="write the paper-style figures (PNG) with the results")
+    group: str | None = Field(
+        None, description="variants sharing a group get comparison figures; default: a matrix's variants"
+    )
     variant: dict[str, Any] = Field(default_factory=dict, description="set by matrix: this variant's values")
 
     @model_validator(mode="after")

@@ -84,12 +84,18 @@ class SimRobot:
 
     def place(self, pose: Pose) -> None:
         """Put the robot at rest at `pose`, its wheels touching a ground at z = 0."""
-        axle = (
-            (pose.x, pose.y, self.geometry.wheel_radius),
-            pybullet.getQuaternionFromEuler((0, 0, pose.theta)),
-        )
-        base = _compose(axle, _invert(self._axle_in_base))
+        quaternion = pybullet.getQuaternionFromEuler((0.0, 0.0, pose.theta))
+        self.set_base_state((pose.x, pose.y, self.geometry.wheel_radius), quaternion)
+
+    def set_base_state(self, position, quaternion) -> None:
+        """Teleport the axle frame to `position` (m) and `quaternion` (x, y, z, w), as base_state reads."""
+        base = _compose((tuple(position), tuple(quaternion)), _invert(self._axle_in_base))
         pybullet.resetBasePositionAndOrientation(self.body, *base, physicsClientId=self.client)
+
+    def set_wheel_angles(self, angles: tuple[float, float]) -> None:
+        """Turn the wheels (left, right) to these joint angles, rad (for replaying a trace)."""
+        for joint, angle in zip(self.joints, angles, strict=True):
+            pybullet.resetJointState(self.body, joint, float(angle), physicsClientId=self.client)
 
     def set_wheel_speeds(self, left: float, right: float) -> None:
         """Velocity-motor targets in rad/s, within the motors' present speed and torque limits."""
@@ -158,16 +164,25 @@ class SimRobot:
 
 
 class World:
-    """A headless PyBullet world stepping at `physics_hz` with a flat ground plane."""
+    """A headless PyBullet world stepping at `physics_hz` with a flat ground plane.
 
-    def __init__(self, physics_hz: float, gravity: float = 9.81):
+    `ground=False` leaves the plane out until `add_ground()` (a renderer plugin must be loaded first
+    to draw it).
+    """
+
+    def __init__(self, physics_hz: float, gravity: float = 9.81, ground: bool = True):
         self.client = pybullet.connect(pybullet.DIRECT)
         self.physics_hz = physics_hz
         pybullet.setTimeStep(1.0 / physics_hz, physicsClientId=self.client)
         pybullet.setGravity(0.0, 0.0, -gravity, physicsClientId=self.client)
+        self.ground = self.add_ground() if ground else None
+
+    def add_ground(self) -> int:
+        """Load the ground plane (friction 1), returning its body id."""
         self.ground = pybullet.loadURDF(
             str(Path(pybullet_data.getDataPath()) / "plane.urdf"), physicsClientId=self.client
         )
+        return self.ground
 
     def __enter__(self) -> World:
         return self

@@ -33,7 +33,7 @@ def suite(tmp_path):
 
 
 def run_cli(tmp_path, *args):
-    return main([*args, "--out", str(tmp_path / "out")])
+    return main([*args, "--out", str(tmp_path / "out"), "--no-video", "--no-figures"])
 
 
 def metrics_of(tmp_path, name):

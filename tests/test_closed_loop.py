@@ -48,8 +48,8 @@ def test_adaptive_gain_follows_the_telescoped_law_in_the_loop():
 
 def test_two_runs_write_byte_identical_metrics_and_timeseries(tmp_path):
     scenario = SCENARIOS / "circle.yaml"
-    assert main([str(scenario), "--out", str(tmp_path / "a")]) == 0
-    assert main([str(scenario), "--out", str(tmp_path / "b")]) == 0
+    assert main([str(scenario), "--out", str(tmp_path / "a"), "--no-video", "--no-figures"]) == 0
+    assert main([str(scenario), "--out", str(tmp_path / "b"), "--no-video", "--no-figures"]) == 0
     for name in ("metrics.json", "timeseries.csv", "scenario.resolved.yaml"):
         first = (tmp_path / "a" / "circle" / name).read_bytes()
         assert first == (tmp_path / "b" / "circle" / name).read_bytes(), name
@@ -61,7 +61,7 @@ def test_two_runs_write_byte_identical_metrics_and_timeseries(tmp_path):
 
 
 def test_outputs_are_complete_and_leave_no_temporary_files(tmp_path):
-    assert main([str(SCENARIOS / "sine.yaml"), "--out", str(tmp_path)]) == 0
+    assert main([str(SCENARIOS / "sine.yaml"), "--out", str(tmp_path), "--no-video", "--no-figures"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sine"]
     files = sorted(p.name for p in (tmp_path / "sine").iterdir())
     assert files == ["metrics.json", "run.json", "scenario.resolved.yaml", "timeseries.csv", "trace.npz"]
@@ -82,7 +82,7 @@ def test_wheel_commands_respect_the_speed_limit():
 
 
 def test_timeseries_lists_disturbance_events_at_their_tick(tmp_path):
-    assert main([str(SCENARIOS / "push.yaml"), "--out", str(tmp_path)]) == 0
+    assert main([str(SCENARIOS / "push.yaml"), "--out", str(tmp_path), "--no-video", "--no-figures"]) == 0
     lines = (tmp_path / "push" / "timeseries.csv").read_text().splitlines()
     assert lines[0].endswith(",events")
     tagged = {line.split(",")[0]: line.rsplit(",", 1)[1] for line in lines[1:] if not line.endswith(",")}

@@ -101,7 +101,7 @@ def test_missing_urdf_is_reported_at_its_key(write_yaml):
 def test_cli_prints_one_line_exits_2_and_writes_nothing(write_yaml, tmp_path, capsys):
     path = write_yaml(VALID.replace("radius: 1.0", "radius: -1"))
     out = tmp_path / "out"
-    assert main([str(path), "--out", str(out)]) == 2
+    assert main([str(path), "--out", str(out), "--no-video"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "path.radius: must be > 0.0" in err[0]
     assert not out.exists()

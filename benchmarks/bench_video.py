@@ -1,0 +1,218 @@
+"""Video rendering against its floor, the default video's wall time, and memory against run length.
+
+1. Frames per second of `render_video` (replay + camera + overlays + H.264 encode + join) against the
+   bare floor: the same getCameraImage calls (same renderer, size, matrices and shadow flag) piped
+   into one ffmpeg with the same settings. Interleaved repetitions in this one run; medians and ratio.
+2. Wall time of the default video of scenarios/circle_drift.yaml (and with jobs=2).
+3. Peak RSS of rendering a 120 s and a 20 s run of scenarios/circle.yaml, each in a fresh process:
+   the render process itself, and its largest child (an ffmpeg).
+
+    python benchmarks/bench_video.py [--repeats 3] [--seconds 10] [--size 640x480] [--skip-rss]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib.util
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import pybullet_data
+import yaml
+
+import runner
+from runner.bullet import pybullet
+from runner.encoder import H264Writer
+from runner.replay import EGL, ReplayScene, silenced
+from runner.trace import Trace
+from runner.tracedata import frame_count
+from runner.video import VideoConfig, _camera_for, render_video
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def scenario_copy(source: Path, folder: Path, duration: float) -> Path:
+    """A copy of a scenario file with another duration (s), written into `folder`."""
+    data = yaml.safe_load(source.read_text(encoding="utf-8"))
+    data["duration"] = duration
+    data["name"] = f"{data['name']}_{duration:g}s"
+    path = folder / f"{data['name']}.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return path
+
+
+def floor_fps(trace: Trace, config: VideoConfig, out: Path) -> tuple[float, str]:
+    """Frames per second of the bare floor for the video `render_video` would make of `trace`."""
+    width, height = config.size
+    camera = _camera_for(trace, config)(0.0)
+    frames = frame_count(trace.scenario["duration"], config.fps)
+    with ReplayScene(trace.scenario) as probe:  # only to learn which renderer this machine gets
+        renderer = probe.renderer
+    start = time.perf_counter()
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        if renderer == EGL:
+            with silenced():
+                origin = importlib.util.find_spec("eglRenderer").origin
+                pybullet.loadPlugin(origin, "_eglRendererPlugin", physicsClientId=client)
+        pybullet.loadURDF(str(Path(pybullet_data.getDataPath()) / "plane.urdf"), physicsClientId=client)
+        for spec in trace.scenario["robots"]:
+            pybullet.loadURDF(spec["urdf"], (0, 0, 0.05), physicsClientId=client)
+        flavour = pybullet.ER_BULLET_HARDWARE_OPENGL if renderer == EGL else pybullet.ER_TINY_RENDERER
+        with H264Writer(out, width, height, config.fps) as writer:
+            for _ in range(frames):
+                with silenced():  # as the runner does: the plugin prints on its first images
+                    _, _, rgba, _, _ = pybullet.getCameraImage(
+                        width,
+                        height,
+                        camera.gl_view(),
+                        camera.gl_projection(),
+                        shadow=renderer == EGL,
+                        renderer=flavour,
+                        flags=pybullet.ER_NO_SEGMENTATION_MASK,
+                        physicsClientId=client,
+                    )
+                writer.write(rgba.reshape(height, width, 4)[:, :, :3])
+    finally:
+        with silenced():
+            pybullet.disconnect(physicsClientId=client)
+    return frames / (time.perf_counter() - start), renderer
+
+
+def cpu_seconds() -> float:
+    """User + system CPU time of this process and its waited-for children (the ffmpegs), s."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def compare_with_floor(trace: Trace, config: VideoConfig, repeats: int, folder: Path) -> None:
+    """Interleave the runner and the floor `repeats` times; print medians of frames/s and CPU ms/frame."""
+    fps = {"runner": [], "floor": []}
+    cpu = {"runner": [], "floor": []}
+    for _ in range(repeats):
+        before = cpu_seconds()
+        info = render_video(trace, folder / "pipeline.mp4", config=config)
+        cpu["runner"].append((cpu_seconds() - before) / info["frames"] * 1000)
+        fps["runner"].append(info["frames"] / info["wall_time_s"])
+        before = cpu_seconds()
+        floor, renderer = floor_fps(trace, config, folder / "floor.mp4")
+        cpu["floor"].append((cpu_seconds() - before) / info["frames"] * 1000)
+        fps["floor"].append(floor)
+    frames = frame_count(trace.scenario["duration"], config.fps)
+    print(
+        f"render+overlay+encode, {frames} frames at {config.size[0]}x{config.size[1]}, {renderer}, "
+        f"{repeats} repetitions:"
+    )
+    for name in fps:
+        each = ", ".join(f"{f:.1f}" for f in fps[name])
+        print(
+            f"  {name:7s} {statistics.median(fps[name]):5.1f} frames/s (each: {each}); "
+            f"CPU {statistics.median(cpu[name]):5.1f} ms/frame"
+        )
+    wall = statistics.median(fps["floor"]) / statistics.median(fps["runner"])
+    cpu_ratio = statistics.median(cpu["runner"]) / statistics.median(cpu["floor"])
+    print(
+        f"  ratio   {wall:.2f}x the floor's wall time per frame (target <= 1.2), "
+        f"{cpu_ratio:.2f}x its CPU time per frame"
+    )
+
+
+def default_video(folder: Path) -> None:
+    result = runner.run(REPO / "scenarios" / "circle_drift.yaml")
+    for jobs in (1, 2):
+        config = VideoConfig(jobs=jobs)
+        info = render_video(result.trace, folder / f"circle_drift_jobs{jobs}.mp4", config=config)
+        print(
+            f"circle_drift default video, jobs={jobs}: {info['wall_time_s']:.1f} s wall for "
+            f"{info['frames']} frames ({result.scenario.duration:g} s simulated, {info['renderer']}; "
+            f"the simulation took {result.wall_time:.2f} s)"
+        )
+
+
+def peak_rss(folder: Path, duration: float) -> dict:
+    """Simulate circle.yaml for `duration` s here, render its video in a fresh process: peak RSS in MB."""
+    result = runner.run(scenario_copy(REPO / "scenarios" / "circle.yaml", folder, duration))
+    npz = folder / f"trace_{duration:g}.npz"
+    result.trace.save_npz(npz)
+    child = subprocess.run(
+        [sys.executable, __file__, "--render-only", str(npz), str(folder / f"rss_{duration:g}.mp4")],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return json.loads(child.stdout.strip().splitlines()[-1])
+
+
+def sample_ffmpeg_peak(stop: threading.Event, peak_kb: list[int]) -> None:
+    """Until `stop`, keep in peak_kb[0] the largest VmHWM (kB) of this process's ffmpeg children.
+
+    (ru_maxrss of children would count the forked copy of this process before ffmpeg replaced it.)
+    """
+    while not stop.wait(0.05):
+        for listing in Path(f"/proc/{os.getpid()}/task").glob("*/children"):
+            for pid in listing.read_text().split():
+                with contextlib.suppress(OSError):
+                    if Path(f"/proc/{pid}/comm").read_text().startswith("ffmpeg"):
+                        status = Path(f"/proc/{pid}/status").read_text()
+                        for line in status.splitlines():  # a zombie has no VmHWM line
+                            if line.startswith("VmHWM:"):
+                                peak_kb[0] = max(peak_kb[0], int(line.split()[1]))
+
+
+def render_only(npz: Path, out: Path) -> None:
+    """The child of `peak_rss`: render one video, print peak RSS of itself and of its ffmpegs as JSON."""
+    stop, ffmpeg_kb = threading.Event(), [0]
+    sampler = threading.Thread(target=sample_ffmpeg_peak, args=(stop, ffmpeg_kb), daemon=True)
+    sampler.start()
+    info = render_video(Trace.load_npz(npz), out, config=VideoConfig())
+    stop.set()
+    sampler.join()
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    report = {
+        "frames": info["frames"],
+        "self_mb": own,
+        "ffmpeg_mb": ffmpeg_kb[0] / 1024,
+        "wall_s": info["wall_time_s"],
+    }
+    print(json.dumps(report))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--seconds", type=float, default=10.0, help="simulated length of the compared video")
+    parser.add_argument("--size", default="640x480")
+    parser.add_argument("--skip-rss", action="store_true")
+    parser.add_argument(
+        "--render-only", nargs=2, type=Path, metavar=("TRACE_NPZ", "OUT_MP4"), help=argparse.SUPPRESS
+    )
+    args = parser.parse_args()
+    if args.render_only:
+        render_only(*args.render_only)
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        trace = runner.run(scenario_copy(REPO / "scenarios" / "circle.yaml", folder, args.seconds)).trace
+        compare_with_floor(trace, VideoConfig(size=args.size), args.repeats, folder)
+        default_video(folder)
+        if not args.skip_rss:
+            for duration in (20.0, 120.0):
+                rss = peak_rss(folder, duration)
+                run = f"{duration:g} s run ({rss['frames']} frames, {rss['wall_s']:.0f} s)"
+                print(
+                    f"peak RSS rendering a {run}: renderer {rss['self_mb']:.0f} MB, "
+                    f"largest ffmpeg {rss['ffmpeg_mb']:.0f} MB"
+                )
+
+
+if __name__ == "__main__":
+    main()

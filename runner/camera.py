@@ -1,0 +1,153 @@
+"""Camera matrices, the projection of world points to pixels, and framing. Pure numpy.
+
+The renderer and the overlays use the same two matrices (OpenGL conventions, as PyBullet's
+`computeViewMatrix` and `computeProjectionMatrixFOV`), so a world point drawn by OpenCV lands where
+PyBullet rendered it. Pixel coordinates are (column, row) with the origin at the centre of the top-left
+pixel: pixel (u, v) covers [u - 0.5, u + 0.5) x [v - 0.5, v + 0.5).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Vertical field of view of every camera, degrees.
+FOV_Y = 45.0
+#: Near clipping distance, m: points closer to the camera plane are not drawn.
+NEAR = 0.05
+
+
+def look_at(eye, target, up) -> np.ndarray:
+    """World-to-eye matrix (4, 4) of a camera at `eye` looking at `target` (m), `up` roughly upwards."""
+    eye, target, up = (np.asarray(v, dtype=float) for v in (eye, target, up))
+    forward = target - eye
+    forward /= np.linalg.norm(forward)
+    side = np.cross(forward, up)
+    side /= np.linalg.norm(side)
+    true_up = np.cross(side, forward)
+    view = np.eye(4)
+    view[0, :3], view[1, :3], view[2, :3] = side, true_up, -forward
+    view[:3, 3] = -view[:3, :3] @ eye
+    return view
+
+
+def perspective(fov_y: float, aspect: float, near: float, far: float) -> np.ndarray:
+    """Eye-to-clip matrix (4, 4): vertical field of view in degrees, aspect = width / height, m."""
+    f = 1.0 / math.tan(math.radians(fov_y) / 2.0)
+    proj = np.zeros((4, 4))
+    proj[0, 0], proj[1, 1] = f / aspect, f
+    proj[2, 2], proj[2, 3] = (far + near) / (near - far), 2.0 * far * near / (near - far)
+    proj[3, 2] = -1.0
+    return proj
+
+
+def project(
+    view: np.ndarray, projection: np.ndarray, width: int, height: int, points
+) -> tuple[np.ndarray, np.ndarray]:
+    """World points (N, 3) in m to pixel coordinates (N, 2) and a mask (N,) of those in front of the
+    near plane (the others' coordinates are meaningless)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    homogeneous = np.concatenate([points, np.ones((len(points), 1))], axis=1)
+    eye = homogeneous @ view.T
+    clip = eye @ projection.T
+    in_front = -eye[:, 2] > NEAR
+    w = np.where(in_front, clip[:, 3], 1.0)
+    u = (clip[:, 0] / w + 1.0) * (width / 2.0) - 0.5
+    v = (1.0 - clip[:, 1] / w) * (height / 2.0) - 0.5
+    return np.stack([u, v], axis=1), in_front
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A pinhole camera: world-to-eye `view` (4, 4), eye-to-clip `projection` (4, 4), image size in px."""
+
+    view: np.ndarray
+    projection: np.ndarray
+    width: int
+    height: int
+
+    def project(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """See `project`: pixel coordinates (N, 2) of world points (N, 3) and the in-front mask (N,)."""
+        return project(self.view, self.projection, self.width, self.height, points)
+
+    def gl_view(self) -> list[float]:
+        """The view matrix as PyBullet takes it: 16 floats, column-major."""
+        return self.view.T.ravel().tolist()
+
+    def gl_projection(self) -> list[float]:
+        """The projection matrix as PyBullet takes it: 16 floats, column-major."""
+        return self.projection.T.ravel().tolist()
+
+
+@dataclass(frozen=True)
+class Rig:
+    """How a camera is mounted: the unit direction from the target to the eye, the image's up vector,
+    and the distance (m) at which it frames what it must show."""
+
+    direction: tuple[float, float, float]
+    up: tuple[float, float, float]
+    distance: float
+
+    def camera(self, target, width: int, height: int) -> Camera:
+        """The camera looking at `target` (3,) in m, for images of width x height px."""
+        target = np.asarray(target, dtype=float)
+        eye = target + self.distance * np.asarray(self.direction)
+        far = max(50.0, 4.0 * self.distance)
+        return Camera(
+            look_at(eye, target, self.up), perspective(FOV_Y, width / height, NEAR, far), width, height
+        )
+
+
+def oblique(elevation: float = 55.0, azimuth: float = 20.0) -> tuple[float, float, float]:
+    """Unit vector from the target towards an eye `elevation` degrees above the ground, `azimuth`
+    degrees anticlockwise from straight south (-y)."""
+    el, az = math.radians(elevation), math.radians(azimuth)
+    return (math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el))
+
+
+#: Straight down, world +y up in the image.
+TOP_DOWN = ((0.0, 0.0, 1.0), (0.0, 1.0, 0.0))
+#: Oblique, from the south-south-east, world +z up.
+OBLIQUE = (oblique(), (0.0, 0.0, 1.0))
+
+
+def bounds(points, pad: float = 0.0, min_size: float = 0.0) -> np.ndarray:
+    """Axis-aligned box (2, 3) [[min], [max]] of finite points (N, 3), grown by `pad` m on x and y and to
+    at least `min_size` m across on x and y."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    points = points[np.isfinite(points).all(axis=1)]
+    if len(points) == 0:
+        points = np.zeros((1, 3))
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre, half = (lo + hi) / 2.0, (hi - lo) / 2.0
+    half[:2] = np.maximum(half[:2] + pad, min_size / 2.0)
+    return np.stack([centre - half, centre + half])
+
+
+def fit(
+    box: np.ndarray, direction, up, width: int, height: int, margin: float = 0.06
+) -> tuple[np.ndarray, Rig]:
+    """The target (3,) and rig that show all of `box` (2, 3) in m from `direction`, as close as possible
+    with `margin` (fraction of the half-image) spare on each side."""
+    centre = box.mean(axis=0)
+    corners = np.array([[box[i, 0], box[j, 1], box[k, 2]] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    limit = 1.0 - margin
+
+    def fits(distance: float) -> bool:
+        camera = Rig(direction, up, distance).camera(centre, width, height)
+        pixels, in_front = camera.project(corners)
+        ndc = (pixels + 0.5) / (np.array([width, height]) / 2.0) - 1.0
+        return bool(in_front.all() and (np.abs(ndc) <= limit).all())
+
+    radius = float(np.linalg.norm(box[1] - box[0])) / 2.0 + NEAR
+    half_fov = math.radians(FOV_Y) / 2.0 * min(1.0, width / height)
+    far = radius / (limit * math.sin(half_fov)) + radius
+    while not fits(far):
+        far *= 2.0
+    near = 0.0
+    for _ in range(40):
+        middle = (near + far) / 2.0
+        near, far = (near, middle) if fits(middle) else (middle, far)
+    return centre, Rig(direction, up, far)
