@@ -12,6 +12,7 @@ from runner.metrics import compute_metrics
 from runner.results import run_info, write_results
 from runner.scenario import Scenario, load_scenario
 from runner.trace import Trace
+from runner.video import render_video
 
 
 @dataclass(frozen=True)
@@ -24,7 +25,10 @@ class Result:
     wall_time: float
 
     def write(
-        self, out_root: str | Path = "videos", video_progress=None, video_jobs: int | None = None
+        self,
+        out_root: str | Path = "videos",
+        video_progress: Callable[[int, int], None] | None = None,
+        video_jobs: int | None = None,
     ) -> Path:
         """Write the results folder `out_root/<name>/` and return its path.
 
@@ -39,12 +43,10 @@ class Result:
         def media(folder: Path) -> None:
             video = folder / f"{self.scenario.name}.mp4"
             if config.enabled:
-                from runner.video import render_video
-
                 info["video"] = {**render_video(self.trace, video, config=config, progress=video_progress),
                                  "path": video.name}  # fmt: skip
             if self.scenario.figures:
-                from runner.plots import write_figures
+                from runner.plots import write_figures  # matplotlib: only when figures are wanted
 
                 write_figures(self.trace, folder)
 
