@@ -72,3 +72,19 @@ def test_colours_are_resolved(write_yaml):
                       "  - {name: c, path: {type: line}}\n")  # fmt: skip
     colors = [robot.color for robot in load_scenario(path).robots]
     assert colors == [(0.85, 0.15, 0.15), (0.1, 0.2, 0.3), (0.15, 0.65, 0.25)]  # c: the palette's third
+
+
+def test_robots_in_one_world_collide_instead_of_passing_through(write_yaml):
+    """Two robots driven head-on along one line: their axles cannot come closer than the chassis allow."""
+    path = write_yaml(
+        "duration: 6\nrobots:\n"
+        "  - {name: east, initial_pose: {x: -1.0, y: 0, theta: 0},\n"
+        "     path: {type: line, origin: [-1.0, 0], speed: 0.4}}\n"
+        "  - {name: west, initial_pose: {x: 1.0, y: 0, theta: 3.14159265},\n"
+        "     path: {type: line, origin: [1.0, 0], heading: 3.14159265, speed: 0.4}}\n"
+    )
+    result = runner.run(load_scenario(path))
+    assert 0.2 < result.metrics["min_robot_distance"] < 0.32  # chassis 0.28 m long, axle 0.14 m from its ends
+    assert all(
+        m["final_position_error"] > 0.5 for m in result.metrics["robots"].values()
+    )  # they were stopped
