@@ -67,10 +67,6 @@ class Outcome:
         return reasons + [(v.robot, f"criterion failed: {v.line()}") for v in self.verdicts if not v.passed]
 
     @property
-    def passed(self) -> bool:
-        return not self.failures
-
-    @property
     def invalid(self) -> bool:
         return any(r.invalid for r in self.results)
 

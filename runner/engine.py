@@ -21,7 +21,7 @@ from runner.geometry import wrap_angle
 from runner.scenario import RobotSpec, Scenario
 from runner.schedule import Schedule
 from runner.seeding import stream
-from runner.sensors import Encoders, Gyro, PositionFix
+from runner.sensors import Encoders, FixReading, Gyro, PositionFix
 from runner.trace import COLUMNS, RobotTrace, Trace
 from runner.world import SimRobot, World, yaw_of
 
@@ -107,7 +107,7 @@ class Agent:
         left, right = wheel_speeds(out.v, out.w, self.body.geometry)
         dropped = self.actuator.send(step, left, right)
         self.actuator.step(step)
-        fixes = [r for r in readings if hasattr(r, "t_measured")]
+        fixes = [r for r in readings if isinstance(r, FixReading)]
         fix = (fixes[-1].x, fixes[-1].y, fixes[-1].t_measured) if fixes else (np.nan,) * 3
         cov = self.estimator.covariance if self.estimator.covariance is not None else NO_COVARIANCE
         updates = self.estimator.last_updates
