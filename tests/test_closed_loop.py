@@ -103,3 +103,14 @@ def test_a_diverging_run_ends_early_and_says_why(tmp_path):
     assert result.metrics["failure"] == result.trace.failure
     x = result.trace.robots[0]["x"]
     assert len(x) == round(float(failure[1]) / 0.1) and x[-1] <= 2.0  # the ticks before the guard tripped
+
+
+@pytest.mark.parametrize("heading", [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0])
+def test_converges_from_any_start_heading(heading):
+    """Property: from 0.4 m off the circle, whatever way the robot faces, it is on the path within 15 s."""
+    scenario = load_scenario(
+        SCENARIOS / "circle.yaml", ["duration=15", f"robot.initial_pose.theta={heading}"]
+    )
+    trace = runner.run(scenario).trace.robots[0]
+    error = np.hypot(trace["x_ref"] - trace["x"], trace["y_ref"] - trace["y"])
+    assert error[-1] < 0.02
