@@ -70,6 +70,7 @@ class Agent:
             self.fix_steps = scenario.steps_per_sample(spec, sensors.fix.rate)
             self.fix = PositionFix(sensors.fix, stream(seed, spec.name, "fix"))
         self.last_heading = start.theta
+        self.angles: tuple[int, tuple[float, float]] = (-1, (0.0, 0.0))  # (step, wheel angles) last read
         self.pending: list = []
         self.latest = {"enc": (np.nan, np.nan), "gyro": np.nan}
         self.record = np.full((ticks, len(COLUMNS)), np.nan)
@@ -78,7 +79,8 @@ class Agent:
     def sense(self, step: int, t: float) -> None:
         """Sample the sensors due at this physics step; their readings wait for the next tick."""
         if step % self.encoder_steps == 0:
-            reading = self.encoders.read(t, self.body.wheel_angles())
+            self.angles = (step, self.body.wheel_angles())
+            reading = self.encoders.read(t, self.angles[1])
             self.pending.append(reading)
             self.latest["enc"] = (reading.left, reading.right)
         if self.gyro is not None and step % self.gyro_steps == 0:
@@ -124,7 +126,7 @@ class Agent:
             *self.latest["enc"], self.latest["gyro"], *fix,
             sum(u.applied for u in fixes_done), sum(u.status == "rejected" for u in fixes_done), fix_nis,
             sum(u.applied for u in gyro_done), np.mean([u.nis for u in gyro_done]) if gyro_done else np.nan,
-            *self.body.wheel_angles(),
+            *(self.angles[1] if self.angles[0] == step else self.body.wheel_angles()),
             z, *quat,
         )  # fmt: skip
         self.tick_count += 1
