@@ -15,8 +15,8 @@ from pathlib import Path
 import pybullet_data
 
 import runner
-from runner.bullet import pybullet
-from runner.scenario import Scenario, load_scenario
+from runner.scenario.schema import Scenario, load_scenario
+from runner.sim.bullet import pybullet
 
 REPO = Path(__file__).resolve().parent.parent
 

@@ -14,8 +14,9 @@ import time
 
 import numpy as np
 
-from runner.control import Pose
-from runner.ekf import EkfConfig, EkfEstimator, EkfNoise
+from runner.core.geometry import Pose
+from runner.estimation.ekf import EkfEstimator
+from runner.estimation.ekf_config import EkfConfig, EkfNoise
 
 TS = 0.1
 NOISE = EkfNoise(

@@ -30,12 +30,13 @@ import pybullet_data
 import yaml
 
 import runner
-from runner.bullet import pybullet
-from runner.encoder import H264Writer
-from runner.replay import EGL, ReplayScene, silenced
-from runner.trace import Trace
-from runner.tracedata import frame_count
-from runner.video import VideoConfig, _camera_for, render_video
+from runner.render.ffmpeg import H264Writer
+from runner.render.replay import EGL, ReplayScene, silenced
+from runner.render.video import _camera_for, render_video
+from runner.scenario.video_config import VideoConfig
+from runner.sim.bullet import pybullet
+from runner.trace.derived import frame_count
+from runner.trace.record import Trace
 
 REPO = Path(__file__).resolve().parent.parent
 

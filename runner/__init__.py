@@ -1,13 +1,38 @@
 """runner: a headless PyBullet scenario runner for differential-drive robots.
 
-import runner
-result = runner.run("scenarios/circle.yaml")
-result.metrics["robots"]["robot"]["rms_position_error"]
-result.write("videos")
+    import runner
+    result = runner.run("scenarios/circle.yaml")
+    result.metrics["robots"]["robot"]["rms_position_error"]
+    result.write("videos")
+
+The names below are imported on first use, so `import runner` (and any pure part of it, such as
+`runner.core.control`) loads no simulator, renderer, plotting or filtering library.
 """
 
-from runner.api import Result, run
-from runner.scenario import Scenario, load_scenario
-from runner.trace import Trace
+from __future__ import annotations
 
-__all__ = ["Result", "Scenario", "Trace", "load_scenario", "run"]
+import importlib
+from typing import TYPE_CHECKING
+
+from runner._version import VERSION as __version__
+
+if TYPE_CHECKING:
+    from runner.api import Result, run
+    from runner.scenario.schema import Scenario, load_scenario
+    from runner.trace.record import Trace
+
+_LAZY = {
+    "Result": "runner.api",
+    "run": "runner.api",
+    "Scenario": "runner.scenario.schema",
+    "load_scenario": "runner.scenario.schema",
+    "Trace": "runner.trace.record",
+}
+
+__all__ = ["Result", "Scenario", "Trace", "__version__", "load_scenario", "run"]
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'runner' has no attribute {name!r}")

@@ -7,12 +7,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from runner import engine
-from runner.metrics import compute_metrics
+from runner.analysis.metrics import compute_metrics
+from runner.render.video import render_video
 from runner.results import run_info, write_results
-from runner.scenario import Scenario, load_scenario
-from runner.trace import Trace
-from runner.video import render_video
+from runner.scenario.schema import Scenario, load_scenario
+from runner.sim import engine
+from runner.trace.record import Trace
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class Result:
                 info["video"] = {**render_video(self.trace, video, config=config, progress=video_progress),
                                  "path": video.name}  # fmt: skip
             if self.scenario.figures:
-                from runner.plots import write_figures  # matplotlib: only when figures are wanted
+                from runner.figures.plots import write_figures  # matplotlib: only when figures are wanted
 
                 write_figures(self.trace, folder)
 

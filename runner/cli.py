@@ -17,17 +17,16 @@ from __future__ import annotations
 import argparse
 import glob
 import json
+import os
 import sys
 from pathlib import Path
 
 import yaml
 
-from runner.batch import JobResult, comparison_figures, default_workers, jobs_for, judge, run_jobs
+from runner.analysis.baselines import compare, write_baseline
 from runner.errors import ScenarioError
 from runner.progress import bar
-from runner.regress import compare, write_baseline
-from runner.report import junit, markdown, rows, table, write_report
-from runner.scenario import json_schema, load_scenarios
+from runner.scenario.schema import json_schema, load_scenarios
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
 COMMANDS = ("run", "bless", "check", "render", "lint", "schema")
@@ -51,7 +50,7 @@ def _parser() -> argparse.ArgumentParser:
             help="override a scenario value, e.g. --set robots[0].controller.mu=0.1 (repeatable)",
         )  # fmt: skip
         cmd.add_argument(
-            "--jobs", type=int, default=default_workers(), help="worker processes (default: cores)"
+            "--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: one per core)"
         )
         cmd.add_argument(
             "--seeds", type=int, default=None, help="seeds per variant (default: the scenario's)"
@@ -154,6 +153,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _batch(args, scenarios) -> int:
+    # The simulator, renderer and reports load here, not at start-up: `--help` and `lint` stay fast.
+    from runner.batch.jobs import comparison_figures, jobs_for, judge, run_jobs
+    from runner.report.formats import junit, markdown, rows, table, write_report
+
     jobs = jobs_for(scenarios, args.seeds, args.out)
     results = run_jobs(jobs, args.jobs, on_done=lambda r: print(_job_line(r), flush=True))
     outcomes = judge(scenarios, results)
@@ -190,7 +193,8 @@ def _batch(args, scenarios) -> int:
 
 def _render(args) -> int:
     """`runner render DIR...`: the video again from each folder's trace, with the flags' changes."""
-    from runner.video import VideoConfig, VideoError, render_results_dir
+    from runner.render.video import VideoError, render_results_dir
+    from runner.scenario.video_config import VideoConfig
 
     status = EXIT_OK
     for folder in args.folders:
@@ -206,7 +210,7 @@ def _render(args) -> int:
     return status
 
 
-def _job_line(result: JobResult) -> str:
+def _job_line(result) -> str:
     if result.metrics is None:
         return f"{result.job_name}: failed: {result.failure}"
     robots = ", ".join(

@@ -21,3 +21,7 @@ class RobotModelError(RunnerError):
 
 class SimulationError(RunnerError):
     """A run could not finish (for example a non-finite pose)."""
+
+
+class Diverged(SimulationError):
+    """A divergence guard tripped (non-finite pose, tipped over, out of bounds); the message says which."""

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from runner.trace import Trace
+from runner._version import VERSION as __version__
+from runner.trace.record import Trace
 
 
 def write_atomically(path: Path, write: Callable[[Path], None]) -> None:
@@ -83,7 +84,7 @@ def run_info(wall_time: float, simulated: float) -> dict:
             "python": platform.python_version(),
             "pybullet": version("pybullet"),
             "numpy": np.__version__,
-            "runner": version("runner"),
+            "runner": __version__,
         },
         "host": {"name": platform.node(), "platform": platform.platform(), "cpus": os.cpu_count()},
         "argv": sys.argv,

@@ -6,7 +6,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from runner import batch
+from runner.batch import jobs as batch
 from runner.cli import main
 
 SCENARIO = """

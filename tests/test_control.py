@@ -5,17 +5,16 @@ import math
 import numpy as np
 import pytest
 
-from runner.control import (
+from runner.core.control import (
     AdaptiveController,
     ControllerConfig,
-    Pose,
     control_law,
     cost_rate_analytic,
     gains,
     tracking_error,
 )
-from runner.geometry import wrap_angle
-from runner.paths import Reference
+from runner.core.geometry import Pose, wrap_angle
+from runner.core.paths import Reference
 
 
 def ref_at(x, y, theta, v=1.0, w=0.0, dx=None, dy=None):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import runner
-from runner.scenario import load_scenario
+from runner.scenario.schema import load_scenario
 
 BASE = """
 name: d

@@ -2,7 +2,7 @@
 
 import pytest
 
-from runner.drive import DriveGeometry, wheel_speeds
+from runner.core.drive import DriveGeometry, wheel_speeds
 
 GEOMETRY = DriveGeometry(wheel_radius=0.05, track_width=0.28, max_wheel_speed=20.0)
 

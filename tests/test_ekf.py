@@ -15,16 +15,10 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from runner.control import Pose
-from runner.ekf import (
-    EkfConfig,
-    EkfEstimator,
-    EkfNoise,
-    EstimatorError,
-    encoder_quantisation_std,
-    resolve_noise,
-)
-from runner.ekf_models import (
+from runner.core.geometry import Pose, wrap_angle
+from runner.estimation.ekf import EkfEstimator, EstimatorError
+from runner.estimation.ekf_config import EkfConfig, EkfNoise, encoder_quantisation_std, resolve_noise
+from runner.estimation.ekf_models import (
     StateLayout,
     average_chi2_bounds,
     dead_reckoning_step,
@@ -32,7 +26,6 @@ from runner.ekf_models import (
     nees,
     propagate,
 )
-from runner.geometry import wrap_angle
 
 TS = 0.1
 TRACK = 0.28

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 import runner
-from runner.control import Pose
-from runner.ekf_models import dead_reckoning_step
-from runner.estimation import Measurements, OdometryEstimator
-from runner.scenario import load_scenario
-from runner.sensors import EncoderReading
+from runner.core.geometry import Pose
+from runner.core.sensors import EncoderReading
+from runner.estimation.ekf_models import dead_reckoning_step
+from runner.estimation.estimators import Measurements, OdometryEstimator
+from runner.scenario.schema import load_scenario
 
 
 def test_straight_and_on_the_spot():

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from runner.errors import ScenarioError
-from runner.scenario import load_scenarios
+from runner.scenario.schema import load_scenarios
 
 CORPUS = Path(__file__).resolve().parent / "invalid"
 

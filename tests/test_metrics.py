@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from runner.metrics import per_tick_nees, robot_metrics, settling_time
-from runner.trace import COLUMNS, RobotTrace
+from runner.analysis.metrics import per_tick_nees, robot_metrics, settling_time
+from runner.trace.record import COLUMNS, RobotTrace
 
 
 def test_settling_time_is_the_start_of_the_final_inside_stretch():

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from runner.paths import Circle, FigureEight, Line, Sinusoid, SpeedProfile, Waypoints, feedforward
+from runner.core.paths import Circle, FigureEight, Line, Sinusoid, SpeedProfile, Waypoints, feedforward
 
 PATHS = [
     Circle(radius=1.3, speed=0.4, origin=(0.5, -1.0), start_angle=0.7),

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from runner.plots import write_comparison_figures, write_figures
-from runner.trace import COLUMNS, RobotTrace, Trace
+from runner.figures.plots import write_comparison_figures, write_figures
+from runner.trace.record import COLUMNS, RobotTrace, Trace
 
 NAMES = ["error_x.png", "error_y.png", "error_theta.png", "trajectory.png", "gain.png"]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

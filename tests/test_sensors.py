@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from runner.seeding import stream
-from runner.sensors import EncoderConfig, Encoders, FixConfig, Gyro, GyroConfig, PositionFix
+from runner.core.seeding import stream
+from runner.core.sensors import EncoderConfig, Encoders, FixConfig, Gyro, GyroConfig, PositionFix
 
 TWO_PI = 2.0 * math.pi
 

@@ -15,13 +15,14 @@ import pytest
 from pydantic import ValidationError
 
 from runner.assets import BUNDLED_URDF
-from runner.bullet import pybullet
-from runner.camera import OBLIQUE, TOP_DOWN, Rig, fit, look_at, perspective, project
-from runner.overlay import Overlay
-from runner.replay import EGL, TINY, ReplayScene
-from runner.trace import COLUMNS, RobotTrace, Trace
-from runner.tracedata import CHI2_2D_95, covariance_ellipse, frame_count, pose_at
-from runner.video import VideoConfig, VideoError, render_results_dir, render_video
+from runner.render.camera import OBLIQUE, TOP_DOWN, Rig, fit, look_at, perspective, project
+from runner.render.overlay import Overlay
+from runner.render.replay import EGL, TINY, ReplayScene
+from runner.render.video import VideoError, render_results_dir, render_video
+from runner.scenario.video_config import VideoConfig
+from runner.sim.bullet import pybullet
+from runner.trace.derived import CHI2_2D_95, covariance_ellipse, frame_count, pose_at
+from runner.trace.record import COLUMNS, RobotTrace, Trace
 
 SMALL = (160, 120)
 

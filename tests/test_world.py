@@ -5,9 +5,9 @@ import math
 import pytest
 
 from runner.assets import BUNDLED_URDF
-from runner.control import Pose
+from runner.core.geometry import Pose
 from runner.errors import RobotModelError
-from runner.world import World
+from runner.sim.world import World
 
 
 def test_bundled_robot_geometry_comes_from_the_urdf():

@@ -1,0 +1,226 @@
+"""The metric registry: every fact about a metric in one place.
+
+Metrics, criteria, baselines, reports, the scenario schema and README's metric list all read this
+table, so a new metric is one entry here (and its computation in `metrics`). It imports nothing
+heavy: the schema loads it to know which names `criteria:` and `tolerances:` may use.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from pydantic import Field, NonNegativeFloat
+
+from runner.core.config import Strict
+
+Better = Literal["lower", "higher", "either"]
+Scope = Literal["robot", "scenario", "disturbance"]
+
+
+class Tolerance(Strict):
+    """How far a metric may move from its baseline: abs (in the metric's unit) + rel * |baseline|."""
+
+    abs: NonNegativeFloat = Field(0.0, description="absolute tolerance, the metric's unit")
+    rel: NonNegativeFloat = Field(0.0, description="relative tolerance, fraction of the baseline")
+
+
+@dataclass(frozen=True)
+class MetricInfo:
+    """One metric: its unit, which way is better, its default baseline tolerance, scope and meaning.
+
+    `better` decides regressions: "lower" may only grow by the tolerance (shrinking is an improvement),
+    "higher" may only shrink by it, "either" may move by it both ways.
+    """
+
+    name: str
+    unit: str
+    better: Better
+    tolerance: Tolerance
+    scope: Scope
+    description: str
+
+
+def _tol(abs_: float, rel: float) -> Tolerance:
+    return Tolerance(abs=abs_, rel=rel)
+
+
+_ERROR = _tol(0.002, 0.05)
+_OTHER = _tol(1e-3, 0.05)
+_GAIN = _tol(0.05, 0.01)
+_TIME = _tol(0.25, 0.05)
+
+_TABLE = (
+    (
+        "rms_position_error",
+        "m",
+        "lower",
+        _ERROR,
+        "robot",
+        "RMS of the true position error against the reference",
+    ),
+    ("max_position_error", "m", "lower", _tol(0.005, 0.05), "robot", "largest true position error"),
+    (
+        "final_position_error",
+        "m",
+        "lower",
+        _tol(0.005, 0.10),
+        "robot",
+        "true position error at the last tick",
+    ),
+    (
+        "iae_position_error",
+        "m s",
+        "lower",
+        _tol(0.01, 0.05),
+        "robot",
+        "integral of the true position error over time (sum of error x Ts)",
+    ),
+    (
+        "rms_heading_error",
+        "rad",
+        "lower",
+        _tol(0.005, 0.05),
+        "robot",
+        "RMS of the wrapped true heading error",
+    ),
+    (
+        "settling_time",
+        "s",
+        "lower",
+        _TIME,
+        "robot",
+        "first tick time after which the true position error stays below metrics.settle_tolerance;"
+        " null if never",
+    ),
+    ("g_final", "1/m^2", "either", _GAIN, "robot", "the gain g used for the last command (eq 15: 1/m^2)"),
+    ("g_min_seen", "1/m^2", "either", _GAIN, "robot", "smallest g used"),
+    ("g_max_seen", "1/m^2", "either", _GAIN, "robot", "largest g used"),
+    (
+        "g_settling_time",
+        "s",
+        "lower",
+        _TIME,
+        "robot",
+        "first tick time after which g stays within metrics.g_settle_tolerance of g_final",
+    ),
+    ("g_bound_hits", "ticks", "lower", _OTHER, "robot", "ticks at which eq 23 was clipped to g_min or g_max"),
+    (
+        "rms_estimation_error",
+        "m",
+        "lower",
+        _OTHER,
+        "robot",
+        "RMS distance of the believed position from the truth",
+    ),
+    (
+        "rms_heading_estimation_error",
+        "rad",
+        "lower",
+        _OTHER,
+        "robot",
+        "RMS of the wrapped heading error of the believed pose",
+    ),
+    (
+        "final_estimation_error",
+        "m",
+        "lower",
+        _OTHER,
+        "robot",
+        "distance of the believed position from the truth at the last tick (odometry: its drift)",
+    ),
+    (
+        "final_heading_estimation_error",
+        "rad",
+        "lower",
+        _OTHER,
+        "robot",
+        "heading error of the believed pose at the last tick",
+    ),
+    (
+        "mean_nees",
+        "1",
+        "either",
+        _OTHER,
+        "robot",
+        "average NEES of (x, y, theta) against the truth (3 for a consistent filter);"
+        " null without a covariance",
+    ),
+    (
+        "nees_in_95",
+        "1",
+        "higher",
+        _OTHER,
+        "robot",
+        "share of ticks whose NEES lies inside the two-sided 95 % chi-square(3) interval",
+    ),
+    ("fixes_applied", "fixes", "either", _OTHER, "robot", "position fixes the estimator applied"),
+    ("fixes_rejected", "fixes", "lower", _OTHER, "robot", "position fixes the estimator's gate rejected"),
+    (
+        "mean_fix_nis",
+        "1",
+        "either",
+        _OTHER,
+        "robot",
+        "average NIS of the applied fixes (2 for a consistent filter)",
+    ),
+    (
+        "mean_gyro_nis",
+        "1",
+        "either",
+        _OTHER,
+        "robot",
+        "average NIS of the applied gyro readings (1 for a consistent filter)",
+    ),
+    ("commands_dropped", "ticks", "lower", _OTHER, "robot", "ticks whose command the control link lost"),
+    (
+        "peak_position_error",
+        "m",
+        "lower",
+        _ERROR,
+        "disturbance",
+        "largest true position error from a disturbance's start to the next one's (or the end)",
+    ),
+    (
+        "recovery_time",
+        "s",
+        "lower",
+        _TIME,
+        "disturbance",
+        "time from a disturbance's start until the error is back below metrics.settle_tolerance for good",
+    ),
+    (
+        "min_robot_distance",
+        "m",
+        "higher",
+        _tol(0.01, 0.05),
+        "scenario",
+        "smallest distance between two robots' axle midpoints over their common ticks; null with one robot",
+    ),
+)
+
+#: Every metric by name, in metrics.json order.
+METRICS: dict[str, MetricInfo] = {row[0]: MetricInfo(*row) for row in _TABLE}
+
+#: Per-robot metrics (metrics.json's `robots.<name>` keys besides `disturbances`), in order.
+ROBOT_METRICS = tuple(name for name, m in METRICS.items() if m.scope == "robot")
+#: Metrics of the whole scenario.
+SCENARIO_METRICS = tuple(name for name, m in METRICS.items() if m.scope == "scenario")
+#: Metrics a criterion or a tolerance may name.
+CHECKABLE_METRICS = ROBOT_METRICS + SCENARIO_METRICS
+
+
+def units() -> dict[str, str]:
+    """metrics.json's `units`: every metric's unit."""
+    return {name: m.unit for name, m in METRICS.items()}
+
+
+_SCOPE_NOTE = {"robot": "", "scenario": ", scenario-wide", "disturbance": ", per disturbance"}
+
+
+def markdown_list() -> str:
+    """README's metric list, generated from the table (a test keeps README in step)."""
+    return "\n".join(
+        f"- `{m.name}` ({m.unit}, {m.better} is better{_SCOPE_NOTE[m.scope]}): {m.description}"
+        for m in METRICS.values()
+    )

@@ -1,0 +1,315 @@
+"""Reference trajectories with analytic derivatives, and the paper's feed-forward (eqs 4-6).
+
+A path kind is one class: its fields are the YAML schema (validated by pydantic) and its `local`
+method gives position, velocity and acceleration at time t in the path's own frame. Registering the
+class under its `type:` name is all it takes to make it usable from a scenario.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, PositiveFloat, PrivateAttr, model_validator
+
+from runner.core.config import Registry, Strict
+from runner.core.geometry import wrap_angle
+
+_MIN_SPEED_SQ = 1e-12  # (m/s)^2: below this eq 5 is undefined and w_r is taken as 0
+
+
+@dataclass(frozen=True, slots=True)
+class Reference:
+    """The reference at one instant: pose, feed-forward speeds and the path velocity.
+
+    x, y (m), theta (rad), v (m/s, negative when reversing), w (rad/s), dx, dy (m/s).
+    """
+
+    x: float
+    y: float
+    theta: float
+    v: float
+    w: float
+    dx: float
+    dy: float
+
+
+def feedforward(x, y, dx, dy, ddx, ddy, reverse: bool = False, tangent=None) -> Reference:
+    """Feed-forward speeds and heading from the path derivatives, eqs 4-6 (k = 1 when reversing).
+
+    Where the path speed is ~0 (a speed profile at rest) eq 5 is taken as 0 and eq 6 as the
+    direction of `tangent`, the path's direction of travel there.
+    """
+    speed_sq = dx * dx + dy * dy
+    moving = speed_sq > _MIN_SPEED_SQ
+    v = math.sqrt(speed_sq)  # eq 4
+    w = (dx * ddy - dy * ddx) / speed_sq if moving else 0.0  # eq 5
+    theta = math.atan2(dy, dx) if moving or tangent is None else math.atan2(tangent[1], tangent[0])  # eq 6
+    if reverse:
+        v, theta = -v, wrap_angle(theta + math.pi)  # eqs 4 and 6, k = 1
+    return Reference(x, y, theta, v, w, dx, dy)
+
+
+PATH_KINDS = Registry("path")
+register_path = PATH_KINDS.register
+
+
+class SpeedProfile(Strict):
+    """How the reference moves along its path in time: at the path's own speed, or ramped.
+
+    `ramp` accelerates from rest to the path's speed at its start with `accel` and, when `stop_at` is
+    given, decelerates with `decel` to stand still at that time. It warps the path's time, so
+    position, speed and the feed-forward of eqs 4-5 stay continuous.
+    """
+
+    type: Literal["constant", "ramp"] = "constant"
+    accel: PositiveFloat = Field(0.25, description="ramp-up acceleration, m/s^2")
+    decel: PositiveFloat | None = Field(None, description="ramp-down deceleration, m/s^2; default: accel")
+    stop_at: PositiveFloat | None = Field(None, description="time when the robot has stopped, s")
+
+    def warp(self, t: float, speed: float) -> tuple[float, float, float]:
+        """(tau, dtau/dt, d2tau/dt2): the path time reached at time t (s), for a path speed (m/s)."""
+        if self.type == "constant":
+            return t, 1.0, 0.0
+        up = speed / self.accel
+        if t <= up:
+            return 0.5 * t * t / up, t / up, 1.0 / up
+        tau_up = 0.5 * up
+        if self.stop_at is None or t <= self.stop_at - (down := speed / (self.decel or self.accel)):
+            return tau_up + (t - up), 1.0, 0.0
+        start_down = self.stop_at - down
+        tau_down = tau_up + (start_down - up)
+        s = min(t, self.stop_at) - start_down
+        return (
+            tau_down + s - 0.5 * s * s / down,
+            (1.0 - s / down) if t < self.stop_at else 0.0,
+            (-1.0 / down if t < self.stop_at else 0.0),
+        )
+
+    def check(self, speed: float) -> str | None:
+        """Why this profile cannot be driven at the given path speed (m/s), or None."""
+        if self.type == "ramp" and self.stop_at is not None:
+            needed = speed / self.accel + speed / (self.decel or self.accel)
+            if needed > self.stop_at:
+                return f"ramping up and down takes {needed:g} s, more than stop_at = {self.stop_at:g} s"
+        return None
+
+
+CONSTANT_SPEED = SpeedProfile()
+
+
+class PathBase(Strict):
+    """Common fields: where the path's frame sits in the world, and the driving direction."""
+
+    origin: tuple[float, float] = Field((0.0, 0.0), description="frame origin in the world, m")
+    heading: float = Field(0.0, description="frame rotation in the world, rad")
+    reverse: bool = Field(False, description="drive the path backwards (eqs 4, 6 with k = 1)")
+
+    def local(self, t: float) -> tuple[float, float, float, float, float, float]:
+        """(x, y, dx, dy, ddx, ddy) at time t (s) in the path frame: m, m/s, m/s^2."""
+        raise NotImplementedError
+
+    def start_speed(self) -> float:
+        """The path's own speed at its start, m/s (what a ramp accelerates to)."""
+        _, _, dx, dy, _, _ = self.local(0.0)
+        return math.hypot(dx, dy)
+
+    def reference(self, t: float, profile: SpeedProfile = CONSTANT_SPEED) -> Reference:
+        """The reference at time t (s) in the world frame, timed by `profile`."""
+        tau, rate, rate_dot = profile.warp(t, self.start_speed())
+        x, y, tx, ty, ax, ay = self.local(tau)
+        dx, dy = tx * rate, ty * rate  # chain rule through the time warp
+        ddx, ddy = ax * rate * rate + tx * rate_dot, ay * rate * rate + ty * rate_dot
+        c, s = math.cos(self.heading), math.sin(self.heading)
+        ox, oy = self.origin
+        return feedforward(
+            ox + c * x - s * y,
+            oy + s * x + c * y,
+            c * dx - s * dy,
+            s * dx + c * dy,
+            c * ddx - s * ddy,
+            s * ddx + c * ddy,
+            self.reverse,
+            (c * tx - s * ty, s * tx + c * ty),
+        )
+
+
+@register_path
+class Circle(PathBase):
+    """Circle of `radius` about `origin`, starting at `start_angle`, at constant speed.
+
+    Give `speed` (m/s) or `period` (s, one lap); the other is derived (default 0.3 m/s).
+    """
+
+    type: Literal["circle"] = "circle"
+    radius: PositiveFloat = Field(1.0, description="m")
+    speed: PositiveFloat | None = Field(None, description="rim speed along the circle, m/s")
+    period: PositiveFloat | None = Field(None, description="time for one lap, s")
+    direction: Literal["ccw", "cw"] = "ccw"
+    start_angle: float = Field(0.0, description="polar angle of the start point, rad")
+
+    @model_validator(mode="after")
+    def _speed_or_period(self) -> Circle:
+        lap = 2.0 * math.pi * self.radius
+        if self.speed is not None and self.period is not None:
+            if not math.isclose(self.speed * self.period, lap, rel_tol=1e-9):
+                raise ValueError("give speed or period, not both")
+        elif self.period is not None:
+            object.__setattr__(self, "speed", lap / self.period)
+        else:
+            object.__setattr__(self, "speed", self.speed or 0.3)
+        object.__setattr__(self, "period", lap / self.speed)
+        return self
+
+    def local(self, t):
+        r = self.radius
+        rate = self.speed / r * (1.0 if self.direction == "ccw" else -1.0)
+        a = self.start_angle + rate * t
+        c, s = math.cos(a), math.sin(a)
+        return r * c, r * s, -r * rate * s, r * rate * c, -r * rate**2 * c, -r * rate**2 * s
+
+
+@register_path
+class Sinusoid(PathBase):
+    """y = amplitude sin(2 pi x / wavelength), travelled at constant forward speed along x."""
+
+    type: Literal["sinusoid"] = "sinusoid"
+    amplitude: float = Field(1.0, description="m")
+    wavelength: PositiveFloat = Field(6.0, description="m")
+    speed: PositiveFloat = Field(0.25, description="forward speed along the x axis, m/s")
+
+    def local(self, t):
+        k = 2.0 * math.pi / self.wavelength
+        v, a = self.speed, self.amplitude
+        phase = k * v * t
+        return (
+            v * t,
+            a * math.sin(phase),
+            v,
+            a * k * v * math.cos(phase),
+            0.0,
+            -a * (k * v) ** 2 * math.sin(phase),
+        )
+
+
+@register_path
+class Line(PathBase):
+    """Straight line from `origin` along `heading` at constant speed."""
+
+    type: Literal["line"] = "line"
+    speed: PositiveFloat = Field(0.3, description="m/s")
+
+    def local(self, t):
+        return self.speed * t, 0.0, self.speed, 0.0, 0.0, 0.0
+
+
+@register_path
+class FigureEight(PathBase):
+    """Lemniscate of Gerono: x = a sin(wt), y = (a/2) sin(2wt); its speed never vanishes."""
+
+    type: Literal["figure_eight"] = "figure_eight"
+    size: PositiveFloat = Field(1.5, description="half the width a of the eight, m")
+    period: PositiveFloat = Field(40.0, description="time for the whole eight, s")
+
+    def local(self, t):
+        a, w = self.size, 2.0 * math.pi / self.period
+        s1, c1 = math.sin(w * t), math.cos(w * t)
+        s2, c2 = math.sin(2 * w * t), math.cos(2 * w * t)
+        return (
+            a * s1,
+            0.5 * a * s2,
+            a * w * c1,
+            a * w * c2,
+            -a * w * w * s1,
+            -2.0 * a * w * w * s2,
+        )
+
+
+@register_path
+class Waypoints(PathBase):
+    """A C2 cubic spline through points, travelled at constant speed along its arc length.
+
+    Points come inline (`points`) or from a CSV file of x, y rows (`file`, relative to the scenario;
+    a header line and `#` comments are allowed). `closed: true` makes a periodic loop. Past the last
+    point of an open path the reference stands still there.
+    """
+
+    type: Literal["waypoints"] = "waypoints"
+    points: list[tuple[float, float]] | None = Field(None, description="[[x, y], ...], m")
+    file: str | None = Field(None, description="CSV file of x, y rows, m")
+    speed: PositiveFloat = Field(0.3, description="speed along the path, m/s")
+    closed: bool = False
+
+    _spline: Any = PrivateAttr()  # scipy's CubicSpline, against arc length
+    _length: float = PrivateAttr()
+
+    @model_validator(mode="after")
+    def _build_spline(self) -> Waypoints:
+        from scipy.interpolate import CubicSpline  # scipy loads in ~0.5 s: only for waypoint paths
+
+        if (self.points is None) == (self.file is None):
+            raise ValueError("give points or file")
+        points = np.array(self.points if self.points is not None else _read_points(self.file), dtype=float)
+        if points.ndim != 2 or points.shape[1] != 2 or len(points) < (3 if self.closed else 2):
+            raise ValueError(f"needs at least {3 if self.closed else 2} [x, y] points")
+        if self.closed and np.allclose(points[0], points[-1]):
+            points = points[:-1]
+        if self.closed:
+            points = np.vstack([points, points[:1]])
+        steps = np.hypot(*np.diff(points, axis=0).T)
+        if np.any(steps < 1e-9):
+            raise ValueError("consecutive points must differ")
+        object.__setattr__(self, "points", [tuple(p) for p in (points[:-1] if self.closed else points)])
+        bc = "periodic" if self.closed else "natural"
+        knots = np.concatenate([[0.0], np.cumsum(steps)])
+        spline = CubicSpline(knots, points, bc_type=bc)
+        # Resample densely and re-fit against arc length, so the spline's parameter is arc length.
+        fine = np.linspace(0.0, knots[-1], 50 * len(points))
+        speed = np.hypot(*spline(fine, 1).T)
+        arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(fine))])
+        samples = spline(fine)
+        if self.closed:
+            samples[-1] = samples[0]
+        self._spline = CubicSpline(arc, samples, bc_type=bc)
+        self._length = float(arc[-1])
+        return self
+
+    def local(self, t):
+        s = self.speed * t
+        if self.closed:
+            s %= self._length
+        elif s >= self._length:
+            x, y = self._spline(self._length).tolist()
+            tx, ty = self._spline(self._length, 1).tolist()
+            return x, y, 0.0, 0.0, 0.0, 0.0
+        (x, y), (dx, dy), (ddx, ddy) = (
+            self._spline(s).tolist(),
+            self._spline(s, 1).tolist(),
+            self._spline(s, 2).tolist(),
+        )
+        v = self.speed
+        return x, y, v * dx, v * dy, v * v * ddx, v * v * ddy
+
+
+def _read_points(file: str) -> list[tuple[float, float]]:
+    try:
+        with open(file, encoding="utf-8") as text:
+            lines = text.read().splitlines()
+    except OSError as exc:
+        raise ValueError(f"cannot read {file!r} ({exc.strerror})") from None
+    points = []
+    for number, line in enumerate(lines, 1):
+        text = line.split("#", 1)[0].strip()
+        if not text:
+            continue
+        fields = [f.strip() for f in text.split(",")]
+        try:
+            x, y = (float(f) for f in fields[:2])
+        except ValueError:
+            if not points and number == 1:
+                continue  # a header line
+            raise ValueError(f"{file}:{number}: expected 'x, y' numbers, got {line!r}") from None
+        points.append((x, y))
+    return points

@@ -1,0 +1,400 @@
+"""An extended Kalman filter fusing wheel encoders, a gyro and delayed absolute position fixes.
+
+`EkfEstimator` is pure: it is handed readings with their times and never looks at a clock or a
+simulator. The models (state layout, eqs 1-3, measurement hooks) live in `runner.estimation.ekf_models`.
+
+Timing. `predict(t, d_left, d_right)` closes the encoder reading over (t_prev, t]. A measurement
+describing time t_m is applied after the predict of the reading whose interval holds t_m, in time
+order; a fix inside an interval splits that reading at t_m (travel and variance shared in proportion
+to time, i.e. constant wheel speeds over the reading). A measurement that lands anywhere but at the end
+of the history (a late fix, the usual case) rolls the filter back to the checkpoint before that
+reading, applies it in its place, and re-propagates the later readings and measurements: the result is
+the filter that would have received it on time (bit for bit when t_m falls on a reading's end; else
+that filter with the reading split at t_m). Measurements re-applied in a replay keep the gate decision
+they got first; the gyro is not gated (a slipping wheel shows as a large gyro NIS, and the gyro is then
+the sensor to trust).
+
+Gyro. A reading measures yaw_rate + gyro_bias, where yaw_rate is the state holding the mean yaw rate
+of the current encoder reading (see `runner.estimation.ekf_models`): it shares that reading's noise
+with theta, so the update corrects theta (and the scale factors) through their covariance. The gyro's
+instantaneous rate can differ from that mean when the wheels accelerate; `yaw_rate_mismatch_std`
+covers it.
+
+Covariance. filterpy 2.0's `ExtendedKalmanFilter.update` (filterpy/kalman/EKF.py) computes the
+Joseph form P = (I - K H) P (I - K H)^T + K R K^T; every update here goes through it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+from scipy.stats import chi2
+
+from runner.core.geometry import Pose, wrap_angle
+from runner.errors import RunnerError
+from runner.estimation import ekf_models as models
+from runner.estimation.ekf_config import EkfConfig, EkfNoise, resolve_noise
+
+_EPS = 1e-9  # s: times closer than this are the same instant
+
+Sensor = Literal["gyro", "fix"]
+Status = Literal["applied", "rejected", "stale"]
+
+
+class EstimatorError(RunnerError):
+    """The estimator was called out of order (time going backwards, a measurement from its future)."""
+
+
+@dataclass(frozen=True, slots=True)
+class UpdateResult:
+    """What one measurement did.
+
+    t: the time it describes, s; status: applied, rejected (gate) or stale (older than the history);
+    nis: y^T S^-1 y (nan if stale); innovation: y = z - h(x) before the update, heading wrapped (empty
+    if stale); latency: delivery time - t, s; replayed: readings re-propagated to apply it (0: in order).
+    """
+
+    sensor: Sensor
+    t: float
+    status: Status
+    nis: float
+    innovation: tuple[float, ...]
+    latency: float
+    replayed: int
+
+    @property
+    def applied(self) -> bool:
+        return self.status == "applied"
+
+
+@dataclass(frozen=True, slots=True)
+class SensorStats:
+    """Bookkeeping of one sensor's updates: counts, and the NIS summed over applied updates with the
+    degrees of freedom they had (a consistent filter has mean_nis close to mean_dof).
+    """
+
+    applied: int = 0
+    rejected: int = 0
+    stale: int = 0
+    nis_sum: float = 0.0
+    dof_sum: int = 0
+
+    @property
+    def mean_nis(self) -> float:
+        return self.nis_sum / self.applied if self.applied else math.nan
+
+    @property
+    def mean_dof(self) -> float:
+        return self.dof_sum / self.applied if self.applied else math.nan
+
+    def add(self, result: UpdateResult) -> SensorStats:
+        if result.status == "applied":
+            return dataclasses.replace(
+                self,
+                applied=self.applied + 1,
+                nis_sum=self.nis_sum + result.nis,
+                dof_sum=self.dof_sum + len(result.innovation),
+            )
+        if result.status == "rejected":
+            return dataclasses.replace(self, rejected=self.rejected + 1)
+        return dataclasses.replace(self, stale=self.stale + 1)
+
+
+@dataclass(frozen=True, slots=True)
+class _Measurement:
+    """A measurement ready for filterpy: z (m, 1), R (m, m), H (m, n), residual hook, gated or not."""
+
+    sensor: Sensor
+    t: float
+    z: np.ndarray
+    R: np.ndarray
+    H: np.ndarray
+    residual: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    gated: bool
+
+
+@dataclass(slots=True)
+class _Reading:
+    """One encoder reading (or a piece of one) over (t0, t1]: travels (m), their variances (m^2), the
+    state and covariance before it (the rollback checkpoint), and the measurements applied after it.
+    """
+
+    t0: float
+    t1: float
+    d_left: float
+    d_right: float
+    var_left: float
+    var_right: float
+    x0: np.ndarray
+    P0: np.ndarray
+    measurements: list[_Measurement] = field(default_factory=list)
+
+
+class _UnicycleEKF(ExtendedKalmanFilter):
+    """filterpy's EKF with the unicycle motion model in predict_x (its own is linear: x = F x + B u).
+
+    `predict(u)` with u = (d_left, d_right, dt) then runs x = f(x, u), P = F P F^T + Q, with F and Q
+    set by the caller at the prior state.
+    """
+
+    def __init__(self, layout: models.StateLayout, track_width: float):
+        super().__init__(dim_x=layout.size, dim_z=2)
+        self.layout = layout
+        self.track_width = track_width
+
+    def predict_x(self, u=0) -> None:
+        self.x = models.propagate(self.x, self.layout, *u, self.track_width)
+
+
+class EkfEstimator:
+    """EKF on (x, y, theta, yaw_rate[, gyro_bias][, scale_left, scale_right]).
+
+    wheel_radius (m) is the nominal radius the readings were computed with (it turns the scale factors
+    into effective radii); track_width (m) the one the odometry model assumes; t0 (s) the time of
+    initial_pose. The robot starts at rest with unit scale factors and zero estimated bias.
+
+    Per control tick call `predict(t, ...)` first, then `update_gyro` for the gyro samples taken in
+    (t_prev, t], then `update_fix` for the fixes delivered by t; a measurement ahead of the last
+    predict raises EstimatorError.
+    """
+
+    def __init__(
+        self,
+        config: EkfConfig,
+        noise: EkfNoise,
+        initial_pose: Pose,
+        wheel_radius: float,
+        track_width: float,
+        t0: float = 0.0,
+    ):
+        self.config = config
+        self.noise = resolve_noise(config, noise)
+        self.layout = models.StateLayout.build(config.estimate_gyro_bias, config.estimate_wheel_scale)
+        self.wheel_radius = wheel_radius
+        self._kf = _UnicycleEKF(self.layout, track_width)
+        self._kf.x, self._kf.P = self._initial_state(initial_pose)
+        self._t = t0
+        self._history: list[_Reading] = []
+        self._stats: dict[Sensor, SensorStats] = {"gyro": SensorStats(), "fix": SensorStats()}
+        self._rejected_in_a_row = 0
+        p = config.gate_probability
+        self._gate = {} if p is None else {dof: float(chi2.ppf(p, dof)) for dof in (2, 3)}
+        rows = np.eye(self.layout.size)
+        self._H_fix = {2: rows[[models.X, models.Y]], 3: rows[[models.X, models.Y, models.THETA]]}
+        self._H_gyro = rows[[models.YAW_RATE]].copy()
+        if self.layout.bias is not None:
+            self._H_gyro[0, self.layout.bias] = 1.0
+        fix_var = [self.noise.fix_std**2] * 2
+        self._R_fix = {2: np.diag(fix_var)}
+        if self.noise.fix_heading_std is not None:
+            self._R_fix[3] = np.diag(fix_var + [self.noise.fix_heading_std**2])
+        self._R_gyro = np.array([[self.noise.gyro_std**2 + config.yaw_rate_mismatch_std**2]])
+
+    def _initial_state(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+        layout, cfg = self.layout, self.config
+        x = np.zeros((layout.size, 1))
+        x[: models.THETA + 1, 0] = pose.x, pose.y, wrap_angle(pose.theta)
+        var = np.zeros(layout.size)
+        var[: models.THETA + 1] = (
+            cfg.initial_position_std**2,
+            cfg.initial_position_std**2,
+            cfg.initial_heading_std**2,
+        )
+        if layout.bias is not None:
+            var[layout.bias] = self.noise.gyro_bias_std**2
+        if layout.scale is not None:
+            x[list(layout.scale), 0] = 1.0
+            var[list(layout.scale)] = self.noise.wheel_scale_std**2
+        return x, np.diag(var)
+
+    # -- what the filter believes --------------------------------------------------------------------
+
+    @property
+    def t(self) -> float:
+        """Time of the last reading, s."""
+        return self._t
+
+    @property
+    def pose(self) -> Pose:
+        x = self._kf.x
+        return Pose(float(x[models.X, 0]), float(x[models.Y, 0]), float(x[models.THETA, 0]))
+
+    @property
+    def state(self) -> np.ndarray:
+        """The state vector (n,), in the order of `layout.names`."""
+        return self._kf.x[:, 0].copy()
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """The full covariance P (n, n); its top-left (3, 3) block is the pose's."""
+        return self._kf.P.copy()
+
+    @property
+    def gyro_bias(self) -> float | None:
+        """Estimated gyro bias, rad/s (None if not estimated)."""
+        return None if self.layout.bias is None else float(self._kf.x[self.layout.bias, 0])
+
+    @property
+    def wheel_scale(self) -> tuple[float, float] | None:
+        """Estimated (left, right) scale factors, true / reported travel (None if not estimated)."""
+        if self.layout.scale is None:
+            return None
+        return tuple(float(self._kf.x[i, 0]) for i in self.layout.scale)
+
+    @property
+    def wheel_radii(self) -> tuple[float, float] | None:
+        """Estimated effective (left, right) wheel radii, m: scale factor times the nominal radius."""
+        scale = self.wheel_scale
+        return None if scale is None else (scale[0] * self.wheel_radius, scale[1] * self.wheel_radius)
+
+    @property
+    def stats(self) -> dict[Sensor, SensorStats]:
+        """Per-sensor counts and NIS sums so far."""
+        return dict(self._stats)
+
+    # -- readings --------------------------------------------------------------------------------------
+
+    def predict(self, t: float, d_left: float, d_right: float) -> None:
+        """Propagate to time t (s) by the wheels' rim travels (m) since the last reading, eqs 1-3."""
+        if not t > self._t + _EPS:
+            raise EstimatorError(f"predict at t = {t:.6f} s does not advance the filter (at {self._t:.6f} s)")
+        n = self.noise
+        reading = _Reading(
+            self._t,
+            t,
+            d_left,
+            d_right,
+            n.wheel_travel_std**2 + (n.wheel_slip_std * d_left) ** 2,
+            n.wheel_travel_std**2 + (n.wheel_slip_std * d_right) ** 2,
+            self._kf.x.copy(),
+            self._kf.P.copy(),
+        )
+        self._propagate(reading)
+        self._history.append(reading)
+        self._t = t
+        while len(self._history) > 1 and self._history[0].t1 <= t - self.config.history_duration:
+            self._history.pop(0)
+
+    def update_gyro(self, t: float, rate: float) -> UpdateResult:
+        """A gyro yaw-rate reading (rad/s) taken at time t (s), within the readings predicted so far."""
+        z = np.array([[rate]])
+        m = _Measurement("gyro", t, z, self._R_gyro, self._H_gyro, np.subtract, False)
+        return self._process(m, latency=0.0)
+
+    def update_fix(
+        self, t_now: float, t_measured: float, x: float, y: float, theta: float | None = None
+    ) -> UpdateResult:
+        """An absolute fix (x, y in m, theta in rad if the sensor gives one) of the pose at t_measured,
+        delivered at t_now >= t_measured (s). Gated; applied at t_measured however late it arrives.
+        """
+        if t_measured > t_now + _EPS:
+            raise EstimatorError(f"fix measured at {t_measured:.6f} s after its delivery at {t_now:.6f} s")
+        values = [x, y] if theta is None else [x, y, theta]
+        if len(values) not in self._R_fix:
+            raise EstimatorError("a fix with a heading needs fix_heading_std in the noise or the config")
+        z = np.array(values, dtype=float).reshape(-1, 1)
+        dof = len(values)
+        m = _Measurement("fix", t_measured, z, self._R_fix[dof], self._H_fix[dof], models.fix_residual, True)
+        return self._process(m, latency=t_now - t_measured)
+
+    # -- machinery -------------------------------------------------------------------------------------
+
+    def _propagate(self, reading: _Reading) -> None:
+        """One predict through filterpy with F and Q linearised at the prior state."""
+        kf, n = self._kf, self.noise
+        dt = reading.t1 - reading.t0
+        u = (reading.d_left, reading.d_right, dt)
+        F, G, g = models.motion_jacobians(kf.x, self.layout, *u, kf.track_width)
+        _, dtheta = models.body_increments(reading.d_left, reading.d_right, kf.track_width)
+        kf.F = F
+        kf.Q = models.process_noise(
+            G, g, self.layout, (reading.var_left, reading.var_right),
+            (n.track_width_rel_std * dtheta) ** 2, dt, n.gyro_bias_rw, n.wheel_scale_rw,
+        )  # fmt: skip
+        kf.predict(u)
+        kf.x[models.THETA, 0] = wrap_angle(kf.x[models.THETA, 0])
+
+    def _apply(self, m: _Measurement) -> None:
+        """filterpy's update (Joseph form), then the heading wrapped back into [-pi, pi)."""
+        kf = self._kf
+        kf.update(
+            m.z, models.constant_jacobian, models.linear_measurement, R=m.R,
+            args=(m.H,), hx_args=(m.H,), residual=m.residual,
+        )  # fmt: skip
+        kf.x[models.THETA, 0] = wrap_angle(kf.x[models.THETA, 0])
+
+    def _gate_and_apply(self, m: _Measurement) -> tuple[Status, float, np.ndarray]:
+        kf = self._kf
+        y = m.residual(m.z, m.H @ kf.x)
+        S = m.H @ kf.P @ m.H.T + m.R
+        nis = float(y[:, 0] @ np.linalg.solve(S, y[:, 0]))
+        reset = self.config.gate_reset_after
+        outlier = m.gated and self._gate and nis > self._gate[len(y)]
+        if outlier and (reset is None or self._rejected_in_a_row < reset):
+            self._rejected_in_a_row += 1
+            return "rejected", nis, y
+        if m.gated:
+            self._rejected_in_a_row = 0
+        self._apply(m)
+        return "applied", nis, y
+
+    def _process(self, m: _Measurement, latency: float) -> UpdateResult:
+        """Apply m in its place in time (see the module docstring), record and return what happened."""
+        history = self._history
+        if m.t > self._t + _EPS:
+            raise EstimatorError(
+                f"{m.sensor} at t = {m.t:.6f} s is ahead of the filter ({self._t:.6f} s): predict first"
+            )
+        if not history or m.t <= history[0].t0 + _EPS:
+            result = UpdateResult(m.sensor, m.t, "stale", math.nan, (), latency, 0)
+            self._stats[m.sensor] = self._stats[m.sensor].add(result)
+            return result
+        j = len(history) - 1
+        while history[j].t0 >= m.t - _EPS:
+            j -= 1
+        if m.sensor == "fix" and m.t < history[j].t1 - _EPS:
+            self._split(j, m.t)
+        reading = history[j]
+        pos = sum(1 for q in reading.measurements if q.t <= m.t + _EPS)
+        in_order = j == len(history) - 1 and pos == len(reading.measurements)
+        if not in_order:
+            self._kf.x, self._kf.P = reading.x0.copy(), reading.P0.copy()
+            self._propagate(reading)
+            for q in reading.measurements[:pos]:
+                self._apply(q)
+        status, nis, y = self._gate_and_apply(m)
+        if status == "applied":
+            reading.measurements.insert(pos, m)
+            pos += 1
+        if not in_order:
+            for q in reading.measurements[pos:]:
+                self._apply(q)
+            for later in history[j + 1 :]:
+                later.x0, later.P0 = self._kf.x.copy(), self._kf.P.copy()
+                self._propagate(later)
+                for q in later.measurements:
+                    self._apply(q)
+        replayed = 0 if in_order else len(history) - j
+        result = UpdateResult(m.sensor, m.t, status, nis, tuple(float(v) for v in y[:, 0]), latency, replayed)
+        self._stats[m.sensor] = self._stats[m.sensor].add(result)
+        return result
+
+    def _split(self, j: int, t: float) -> None:
+        """Cut reading j at t into two, travel and variance shared in proportion to time. The second
+        piece's checkpoint is a placeholder: the replay that follows every split rewrites it.
+        """
+        r = self._history[j]
+        a = (t - r.t0) / (r.t1 - r.t0)
+        before = [q for q in r.measurements if q.t <= t]
+        after = [q for q in r.measurements if q.t > t]
+        pieces = []
+        for t0, t1, share, kept in ((r.t0, t, a, before), (t, r.t1, 1.0 - a, after)):
+            d_l, d_r, v_l, v_r = (share * v for v in (r.d_left, r.d_right, r.var_left, r.var_right))
+            pieces.append(_Reading(t0, t1, d_l, d_r, v_l, v_r, r.x0, r.P0, kept))
+        self._history[j : j + 1] = pieces

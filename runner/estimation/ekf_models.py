@@ -1,0 +1,188 @@
+"""The EKF's models as pure functions: state layout, unicycle motion (eqs 1-3), measurements, NEES.
+
+Everything here maps arrays to arrays so it can be checked on its own (the Jacobians against finite
+differences, dead reckoning against the EKF's mean); `runner.estimation.ekf` holds the filter that uses them.
+
+State vector, a column of shape (n, 1):
+
+    x, y (m), theta (rad, wrapped to [-pi, pi)), yaw_rate (rad/s),
+    [gyro_bias (rad/s)], [scale_left, scale_right (dimensionless)]
+
+`yaw_rate` is the mean yaw rate over the last encoder reading, dtheta / dt. It carries no memory (each
+predict overwrites it from the new reading) but it is correlated with theta through the reading's
+noise, which is what lets a gyro reading correct the heading. A wheel's scale factor s relates the
+reading to the travel: true rim travel = s * reported travel (reported with the nominal radius).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from runner.core.geometry import Pose, wrap_angle
+
+X, Y, THETA, YAW_RATE = 0, 1, 2, 3
+
+
+@dataclass(frozen=True, slots=True)
+class StateLayout:
+    """Where each state lives: `bias` and `scale` (left, right) are row indices, or None if not estimated."""
+
+    size: int
+    bias: int | None
+    scale: tuple[int, int] | None
+    names: tuple[str, ...]
+
+    @classmethod
+    def build(cls, gyro_bias: bool, wheel_scale: bool) -> StateLayout:
+        names = ["x", "y", "theta", "yaw_rate"]
+        bias = scale = None
+        if gyro_bias:
+            bias = len(names)
+            names.append("gyro_bias")
+        if wheel_scale:
+            scale = (len(names), len(names) + 1)
+            names += ["scale_left", "scale_right"]
+        return cls(len(names), bias, scale, tuple(names))
+
+
+def body_increments(d_left: float, d_right: float, track_width: float) -> tuple[float, float]:
+    """Eqs 2-3 solved for the body motion over one reading: (ds, dtheta) in (m, rad) from rim travels (m)."""
+    return 0.5 * (d_right + d_left), (d_right - d_left) / track_width
+
+
+def midpoint_step(x: float, y: float, theta: float, ds: float, dtheta: float) -> tuple[float, float, float]:
+    """Eq 1 integrated over one reading with the heading taken at the middle of the arc.
+
+    Exact to O(ds dtheta^2) against the circular arc; the new heading is wrapped to [-pi, pi).
+    """
+    mid = theta + 0.5 * dtheta
+    return x + ds * math.cos(mid), y + ds * math.sin(mid), wrap_angle(theta + dtheta)
+
+
+def dead_reckoning_step(pose: Pose, d_left: float, d_right: float, track_width: float) -> Pose:
+    """Odometry: advance `pose` by one encoder reading (rim travels in m), eqs 1-3, midpoint model.
+
+    The same model as the EKF's predict with unit scale factors, so the two agree without noise.
+    """
+    ds, dtheta = body_increments(d_left, d_right, track_width)
+    return Pose(*midpoint_step(pose.x, pose.y, pose.theta, ds, dtheta))
+
+
+def _scales(x: np.ndarray, layout: StateLayout) -> tuple[float, float]:
+    if layout.scale is None:
+        return 1.0, 1.0
+    return float(x[layout.scale[0], 0]), float(x[layout.scale[1], 0])
+
+
+def propagate(
+    x: np.ndarray, layout: StateLayout, d_left: float, d_right: float, dt: float, track_width: float
+) -> np.ndarray:
+    """The motion model f: the state (n, 1) after one reading (d_left, d_right in m) lasting dt s."""
+    s_left, s_right = _scales(x, layout)
+    ds, dtheta = body_increments(s_left * d_left, s_right * d_right, track_width)
+    out = x.copy()
+    out[X, 0], out[Y, 0], out[THETA, 0] = midpoint_step(x[X, 0], x[Y, 0], x[THETA, 0], ds, dtheta)
+    out[YAW_RATE, 0] = dtheta / dt
+    return out
+
+
+def motion_jacobians(
+    x: np.ndarray, layout: StateLayout, d_left: float, d_right: float, dt: float, track_width: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Jacobians of `propagate` at x: F (n, n) w.r.t. the state, G (n, 2) w.r.t. the readings
+    (d_left, d_right), and g (n, 1) w.r.t. an error added to the heading increment dtheta (which is
+    how a wrong track width shows: dtheta is off by a fraction of itself).
+    """
+    s_left, s_right = _scales(x, layout)
+    ds, dtheta = body_increments(s_left * d_left, s_right * d_right, track_width)
+    mid = x[THETA, 0] + 0.5 * dtheta
+    c, s = math.cos(mid), math.sin(mid)
+    a = ds / (2.0 * track_width)
+    # d(x', y', theta', yaw_rate') / d(true travel left, right), eqs 1-3 with the midpoint heading.
+    travel = np.array(
+        [
+            [0.5 * c + a * s, 0.5 * c - a * s],
+            [0.5 * s - a * c, 0.5 * s + a * c],
+            [-1.0 / track_width, 1.0 / track_width],
+            [-1.0 / (track_width * dt), 1.0 / (track_width * dt)],
+        ]
+    )
+    n = layout.size
+    F = np.eye(n)
+    F[X, THETA] = -ds * s
+    F[Y, THETA] = ds * c
+    F[YAW_RATE, YAW_RATE] = 0.0
+    if layout.scale is not None:
+        F[:4, layout.scale[0]] = travel[:, 0] * d_left
+        F[:4, layout.scale[1]] = travel[:, 1] * d_right
+    G = np.zeros((n, 2))
+    G[:4] = travel * (s_left, s_right)
+    g = np.zeros((n, 1))
+    g[:4, 0] = (-0.5 * ds * s, 0.5 * ds * c, 1.0, 1.0 / dt)
+    return F, G, g
+
+
+def process_noise(
+    G: np.ndarray,
+    g: np.ndarray,
+    layout: StateLayout,
+    reading_var: tuple[float, float],
+    dtheta_var: float,
+    dt: float,
+    bias_rw: float,
+    scale_rw: float,
+) -> np.ndarray:
+    """Q (n, n) of one reading: the readings' variances (m^2) through G, the heading-increment variance
+    (rad^2) through g, and the random walks of the gyro bias (rad/s/sqrt(s)) and scales (1/sqrt(s)).
+    """
+    Q = (G * reading_var) @ G.T + dtheta_var * (g @ g.T)
+    if layout.bias is not None:
+        Q[layout.bias, layout.bias] += bias_rw**2 * dt
+    if layout.scale is not None:
+        for i in layout.scale:
+            Q[i, i] += scale_rw**2 * dt
+    return Q
+
+
+def constant_jacobian(x: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """filterpy's HJacobian hook for a linear measurement: H (m, n), whatever the state."""
+    return H
+
+
+def linear_measurement(x: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """filterpy's Hx hook for a linear measurement: H x, shape (m, 1)."""
+    return H @ x
+
+
+def fix_residual(z: np.ndarray, hz: np.ndarray) -> np.ndarray:
+    """filterpy's residual hook for a fix (x, y[, theta]) (m, 1): z - h(x), the heading wrapped."""
+    y = z - hz
+    if y.shape[0] > 2:
+        y[2, 0] = wrap_angle(y[2, 0])
+    return y
+
+
+def nees(estimate: Pose, covariance: np.ndarray, truth: Pose) -> float:
+    """Normalised estimation error squared on (x, y, theta), heading error wrapped; covariance (3, 3).
+
+    For a consistent filter it is chi-square distributed with 3 degrees of freedom (mean 3).
+    """
+    e = np.array([estimate.x - truth.x, estimate.y - truth.y, wrap_angle(estimate.theta - truth.theta)])
+    return float(e @ np.linalg.solve(covariance, e))
+
+
+def average_chi2_bounds(n_samples: int, dof: int, probability: float = 0.95) -> tuple[float, float]:
+    """Two-sided bounds on the mean of n_samples independent chi-square(dof) values (NEES or NIS).
+
+    n_samples * mean is chi-square(n_samples * dof); the bounds hold it with `probability`. For samples
+    correlated in time (one run's NEES at successive ticks) use n_samples = the number of independent
+    runs averaged: averaging over time as well only narrows the spread, so the test stays valid.
+    """
+    total = n_samples * dof
+    from scipy.stats import chi2  # scipy loads in ~0.5 s: only where a bound is asked for
+
+    lo, hi = chi2.ppf([(1.0 - probability) / 2.0, (1.0 + probability) / 2.0], total)
+    return float(lo) / n_samples, float(hi) / n_samples

@@ -1,0 +1,188 @@
+"""Estimators: what turns a tick's measurements into the pose the controller believes.
+
+Every estimator has `update(measurements) -> Pose`; the engine calls it once per control tick with
+the sensor readings that arrived since the previous tick, and the controller acts on what it
+returns. An estimator kind is a config class (its `type:` and options) registered with its builder.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from runner.core.config import Registry, Strict
+from runner.core.drive import DriveGeometry
+from runner.core.geometry import Pose
+from runner.core.sensors import EncoderReading, FixReading, GyroReading, SensorsConfig
+from runner.estimation.ekf_config import EkfConfig, EkfNoise, encoder_quantisation_std
+from runner.estimation.ekf_models import dead_reckoning_step
+
+
+@dataclass(frozen=True, slots=True)
+class Measurements:
+    """A control tick's inputs to an estimator: time (s), ground truth, the readings since the last tick."""
+
+    t: float
+    truth: Pose
+    readings: list = field(default_factory=list)
+
+
+class TruthConfig(Strict):
+    """Believe the simulator's ground truth (perfect sensing)."""
+
+    type: Literal["truth"] = "truth"
+
+
+class OdometryConfig(Strict):
+    """Dead reckoning from the wheel encoders with the nominal (possibly miscalibrated) model."""
+
+    type: Literal["odometry"] = "odometry"
+
+
+class EkfSpec(EkfConfig):
+    """Fuse the encoders, the gyro and the position fixes with the EKF of runner.estimation.ekf."""
+
+    type: Literal["ekf"] = "ekf"
+
+
+class TruthEstimator:
+    """The perfect-sensing baseline."""
+
+    covariance = None
+    last_updates: tuple = ()
+
+    @classmethod
+    def build(cls, config: TruthConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+        return cls()
+
+    def update(self, measurements: Measurements) -> Pose:
+        return measurements.truth
+
+
+class OdometryEstimator:
+    """Integrates encoder counts with the nominal wheel radius and the odometry model's track width."""
+
+    covariance = None
+    last_updates: tuple = ()
+
+    @classmethod
+    def build(cls, config: OdometryConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+        """Dead reckoning with the URDF's wheel radius and the odometry model's track width."""
+        track = odometry_track_width(geometry, sensors)
+        return cls(initial, geometry.wheel_radius, track, sensors.encoders.ticks_per_rev)
+
+    def __init__(self, initial: Pose, wheel_radius: float, track_width: float, ticks_per_rev: int):
+        self.pose = initial
+        self.metres_per_tick = 2.0 * math.pi * wheel_radius / ticks_per_rev
+        self.track_width = track_width
+        self.last_counts: tuple[int, int] | None = None
+
+    def update(self, measurements: Measurements) -> Pose:
+        for reading in measurements.readings:
+            if isinstance(reading, EncoderReading):
+                if self.last_counts is not None:
+                    d_left = (reading.left - self.last_counts[0]) * self.metres_per_tick
+                    d_right = (reading.right - self.last_counts[1]) * self.metres_per_tick
+                    self.pose = dead_reckoning_step(self.pose, d_left, d_right, self.track_width)
+                self.last_counts = (reading.left, reading.right)
+        return self.pose
+
+
+class EkfFusion:
+    """The EKF in the estimator slot: encoder counts drive its predict, gyro readings and fixes its updates.
+
+    Readings are taken in time order per kind: every encoder reading first (each a predict), then the
+    gyro, then the fixes (a late fix is rolled back to its time by the EKF). A reading timed after the
+    last encoder reading waits for the next tick. `last_updates` holds this tick's UpdateResults.
+    """
+
+    @classmethod
+    def build(cls, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+        return cls(config, initial, geometry, sensors)
+
+    def __init__(self, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+        from runner.estimation.ekf import EkfEstimator  # filterpy and scipy: only when an EKF runs
+
+        self.ekf = EkfEstimator(
+            config,
+            ekf_noise(geometry, sensors),
+            initial,
+            geometry.wheel_radius,
+            odometry_track_width(geometry, sensors),
+        )
+        self.metres_per_tick = 2.0 * math.pi * geometry.wheel_radius / sensors.encoders.ticks_per_rev
+        self.last_counts: tuple[int, int] | None = None
+        self.waiting: list = []
+        self.last_updates: list = []
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """Covariance (3, 3) of (x, y, theta): m^2, m rad, rad^2."""
+        return self.ekf.covariance[:3, :3]
+
+    def update(self, measurements: Measurements) -> Pose:
+        readings, self.waiting = self.waiting + measurements.readings, []
+        for r in (r for r in readings if isinstance(r, EncoderReading)):
+            if self.last_counts is not None:
+                d_left = (r.left - self.last_counts[0]) * self.metres_per_tick
+                d_right = (r.right - self.last_counts[1]) * self.metres_per_tick
+                self.ekf.predict(r.t, d_left, d_right)
+            self.last_counts = (r.left, r.right)
+        self.last_updates = []
+        for r in (r for r in readings if isinstance(r, GyroReading | FixReading)):
+            measured = r.t if isinstance(r, GyroReading) else r.t_measured
+            if measured > self.ekf.t:
+                self.waiting.append(r)
+            elif isinstance(r, GyroReading):
+                self.last_updates.append(self.ekf.update_gyro(r.t, r.rate))
+            else:
+                self.last_updates.append(self.ekf.update_fix(r.t, r.t_measured, r.x, r.y))
+        return self.ekf.pose
+
+
+def ekf_noise(geometry: DriveGeometry, sensors: SensorsConfig) -> EkfNoise:
+    """The EKF's noise defaults from the sensor settings (each can be overridden in its config).
+
+    Travel per reading: quantisation plus the tick noise of two count readings; 1 % slip plus the
+    lost-tick rate; the scale factors' spread and walk from the encoder errors; the gyro's and the
+    fixes' from theirs. Sensors that are absent, or settings of 0, get small positive floors.
+    """
+    enc, gyro, fix = sensors.encoders, sensors.gyro, sensors.fix
+    metres_per_tick = 2.0 * math.pi * geometry.wheel_radius / enc.ticks_per_rev
+    quantisation = encoder_quantisation_std(geometry.wheel_radius, enc.ticks_per_rev)
+    return EkfNoise(
+        wheel_travel_std=math.hypot(quantisation, math.sqrt(2.0) * enc.tick_noise * metres_per_tick),
+        wheel_slip_std=0.01 + enc.missed_tick_prob,
+        wheel_scale_std=max(0.005, *(abs(e) for e in enc.scale_error)),
+        wheel_scale_rw=enc.drift,
+        track_width_rel_std=max(0.001, abs(enc.track_width_error)),
+        gyro_std=max(1e-4, gyro.noise if gyro else 0.0),
+        gyro_bias_std=max(1e-4, abs(gyro.bias) if gyro else 0.0),
+        gyro_bias_rw=gyro.bias_walk if gyro else 0.0,
+        fix_std=max(1e-3, fix.noise if fix else 0.0),
+    )
+
+
+#: A 3 x 3 NaN covariance, recorded for estimators that do not have one.
+NO_COVARIANCE = np.full((3, 3), np.nan)
+
+#: Estimator kinds: type name -> (config class, estimator class); see `build_estimator`.
+ESTIMATORS = Registry("estimator")
+
+
+def odometry_track_width(geometry: DriveGeometry, sensors: SensorsConfig) -> float:
+    """The track width the odometry model uses: the URDF's, off by the configured relative error."""
+    return geometry.track_width * (1.0 + sensors.encoders.track_width_error)
+
+
+def build_estimator(config: Strict, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+    """The estimator for `config`, starting from the known initial pose."""
+    return ESTIMATORS[config.type][1].build(config, initial, geometry, sensors)
+
+
+ESTIMATORS.register(TruthConfig, (TruthConfig, TruthEstimator))
+ESTIMATORS.register(OdometryConfig, (OdometryConfig, OdometryEstimator))
+ESTIMATORS.register(EkfSpec, (EkfSpec, EkfFusion))

@@ -1,0 +1,151 @@
+"""Scenario composition on plain YAML data, before validation: `extends:`, `--set` and `matrix:`.
+
+- `extends: base.yaml` (or a list, applied in order) deep-merges the file onto its bases, paths
+  relative to the file; mappings merge key by key, anything else (lists included) is replaced.
+- `--set key.path=value` overrides one value (YAML syntax), after `extends`.
+- `matrix: {key.path: [v1, v2], ...}` expands into one variant per combination, each named
+  `<name>__<key>=<value>...` after the last segment of each key (the whole key if two share it).
+
+Marks travel with the values, so an error points at the file and line a value came from.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from pathlib import Path
+
+import yaml
+
+from runner.errors import ScenarioError
+from runner.scenario.yamlsource import Loc, Mark, YamlSource, dotted, parse_dotted, read_yaml
+
+_UNSAFE_NAME = re.compile(r"[^A-Za-z0-9_.=-]+")
+
+
+def load_document(path: Path, _chain: tuple[Path, ...] = ()) -> YamlSource:
+    """Read `path` and everything it extends, merged into one YamlSource."""
+    path = Path(path)
+    source = read_yaml(path)
+    data = source.data
+    if not isinstance(data, dict) or "extends" not in data:
+        return source
+    bases = data["extends"] if isinstance(data["extends"], list) else [data["extends"]]
+    merged = YamlSource(path, {}, {})
+    for i, base in enumerate(bases):
+        loc = ("extends", i) if isinstance(data["extends"], list) else ("extends",)
+        if not isinstance(base, str):
+            raise ScenarioError([f"{source.mark(loc)}: {dotted(loc)}: must be a file name (got {base!r})"])
+        base_path = (path.parent / base).resolve()
+        if base_path in _chain or base_path == path.resolve():
+            raise ScenarioError([f"{source.mark(loc)}: {dotted(loc)}: extends itself through {base}"])
+        if not base_path.is_file():
+            raise ScenarioError([f"{source.mark(loc)}: {dotted(loc)}: no such file {str(base_path)!r}"])
+        base_source = load_document(base_path, _chain + (path.resolve(),))
+        _merge_into(merged, base_source.data, base_source.marks, ())
+    own = {key: value for key, value in data.items() if key != "extends"}
+    own_marks = {loc: mark for loc, mark in source.marks.items() if loc[:1] != ("extends",)}
+    _merge_into(merged, own, own_marks, ())
+    return merged
+
+
+def _merge_into(target: YamlSource, data: dict, marks: dict[Loc, Mark], loc: Loc) -> None:
+    """Deep-merge `data` (whose marks are `marks`) into target.data at `loc`."""
+    node = _get(target.data, loc)
+    for key, value in data.items():
+        here = loc + (key,)
+        if isinstance(value, dict) and isinstance(node.get(key), dict):
+            if here in marks:
+                target.marks[here] = marks[here]
+            _merge_into(target, value, marks, here)
+        else:
+            node[key] = value
+            for old in [m for m in target.marks if m[: len(here)] == here]:
+                del target.marks[old]
+            target.marks.update({m: mark for m, mark in marks.items() if m[: len(here)] == here})
+
+
+def _get(data, loc: Loc):
+    for seg in loc:
+        data = data[seg]
+    return data
+
+
+def set_value(source: YamlSource, loc: Loc, value, mark: Mark) -> None:
+    """Set data at `loc` (creating mappings on the way), recording `mark` for it and below."""
+    node = source.data
+    for depth, seg in enumerate(loc):
+        if isinstance(seg, int) and not (isinstance(node, list) and seg < len(node)):
+            raise ScenarioError([f"{mark}: {dotted(loc[: depth + 1])}: there is no such list item"])
+        if isinstance(seg, str) and not isinstance(node, dict):
+            raise ScenarioError([f"{mark}: {dotted(loc[:depth])}: is not a mapping"])
+        if depth == len(loc) - 1:
+            break
+        if isinstance(seg, str) and not isinstance(node.get(seg), (dict, list)):
+            node[seg] = {}
+        node = node[seg]
+    last = loc[-1]
+    node[last] = value
+    for old in [m for m in source.marks if m[: len(loc)] == loc]:
+        del source.marks[old]
+    source.marks[loc] = mark
+
+
+def apply_overrides(source: YamlSource, assignments: list[str]) -> None:
+    """Apply `--set key.path=value` assignments (values in YAML syntax) in order."""
+    for assignment in assignments:
+        key, sep, text = assignment.partition("=")
+        mark = Mark(f"--set {assignment}")
+        try:
+            if not sep:
+                raise ValueError("expected key.path=value")
+            loc, value = parse_dotted(key.strip()), yaml.safe_load(text)
+        except (ValueError, yaml.YAMLError) as exc:
+            raise ScenarioError([f"{mark}: {exc}"]) from None
+        set_value(source, loc, value, mark)
+
+
+def expand_matrix(source: YamlSource) -> list[tuple[dict, YamlSource]]:
+    """One (variant, source) per combination of the `matrix:` values; [({}, source)] without a matrix."""
+    data = source.data
+    if not isinstance(data, dict) or "matrix" not in data:
+        return [({}, source)]
+    matrix = data["matrix"]
+    if not isinstance(matrix, dict) or not matrix:
+        raise ScenarioError([f"{source.mark(('matrix',))}: matrix: must map key paths to lists of values"])
+    axes = []
+    for key, values in matrix.items():
+        loc = ("matrix", key)
+        if not isinstance(values, list) or not values:
+            raise ScenarioError([f"{source.mark(loc)}: matrix.{key}: must be a non-empty list of values"])
+        try:
+            axes.append((key, parse_dotted(str(key)), values))
+        except ValueError as exc:
+            raise ScenarioError([f"{source.mark(loc)}: matrix: {exc}"]) from None
+    leaves = [str(loc[-1]) for _, loc, _ in axes]
+    labels = [
+        leaf if leaves.count(leaf) == 1 else key for (key, _, _), leaf in zip(axes, leaves, strict=True)
+    ]
+    base = {k: v for k, v in data.items() if k != "matrix"}
+    variants = []
+    for combo in itertools.product(*(range(len(values)) for _, _, values in axes)):
+        variant_source = YamlSource(source.path, _copy(base), dict(source.marks))
+        variant = {}
+        for (key, loc, values), index in zip(axes, combo, strict=True):
+            set_value(variant_source, loc, _copy(values[index]), source.mark(("matrix", key, index)))
+            variant[key] = values[index]
+        suffix = "__".join(f"{label}={_UNSAFE_NAME.sub('_', str(variant[key]))}"
+                           for label, (key, _, _) in zip(labels, axes, strict=True))  # fmt: skip
+        name = base.get("name", source.path.stem)
+        variant_source.data["name"] = f"{name}__{suffix}"
+        variant_source.data.setdefault("group", name)
+        variants.append((variant, variant_source))
+    return variants
+
+
+def _copy(value):
+    if isinstance(value, dict):
+        return {k: _copy(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_copy(v) for v in value]
+    return value

@@ -1,0 +1,391 @@
+"""The scenario schema, the single source of truth for what a YAML file may say, and its loader.
+
+`load_scenarios(path, overrides)` reads the YAML (remembering where each value was written), merges
+what it `extends`, applies `--set` overrides, expands the `matrix`, rewrites the one-robot short form
+into the `robots:` list, resolves file names against the file that wrote them, and validates every
+variant with pydantic into frozen, fully resolved `Scenario`s. Every problem found is reported at
+once, one line each: `FILE:LINE:COL: key.path: what is wrong`.
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+import re
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BeforeValidator, Field, PositiveFloat, ValidationError, field_validator, model_validator
+
+from runner.analysis.criteria import Criterion
+from runner.analysis.registry import CHECKABLE_METRICS, ROBOT_METRICS, Tolerance
+from runner.assets import BUNDLED_URDF
+from runner.core.config import Strict
+from runner.core.control import ControllerConfig
+from runner.core.paths import PATH_KINDS, SpeedProfile
+from runner.core.sensors import SensorsConfig
+from runner.errors import ScenarioError
+from runner.estimation.estimators import ESTIMATORS, TruthConfig
+from runner.scenario.compose import apply_overrides, expand_matrix, load_document
+from runner.scenario.disturbances import DISTURBANCE_KINDS
+from runner.scenario.video_config import VideoConfig
+from runner.scenario.yamlsource import Loc, YamlSource, dotted
+
+_NAME = r"^[A-Za-z0-9_.=-]+$"
+PHYSICS_HZ = 240.0
+
+PathSpec = Annotated[Union[tuple(PATH_KINDS.values())], Field(discriminator="type")]  # noqa: UP007
+EstimatorSpec = Annotated[
+    Union[tuple(config for config, _ in ESTIMATORS.values())],  # noqa: UP007
+    Field(discriminator="type"),
+    BeforeValidator(lambda value: {"type": value} if isinstance(value, str) else value),
+]
+DisturbanceSpec = Annotated[Union[tuple(DISTURBANCE_KINDS.values())], Field(discriminator="type")]  # noqa: UP007
+
+#: Named colours a robot may be given; robots without one take them in this order.
+COLORS = {
+    "orange": (0.90, 0.45, 0.10),
+    "blue": (0.15, 0.40, 0.85),
+    "green": (0.15, 0.65, 0.25),
+    "red": (0.85, 0.15, 0.15),
+    "purple": (0.55, 0.25, 0.75),
+    "cyan": (0.10, 0.70, 0.80),
+    "magenta": (0.85, 0.20, 0.60),
+    "yellow": (0.90, 0.80, 0.10),
+    "gray": (0.50, 0.50, 0.50),
+    "black": (0.05, 0.05, 0.05),
+}
+
+
+def _named_color(value):
+    if not isinstance(value, str):
+        return value
+    if value not in COLORS:
+        close = difflib.get_close_matches(value, COLORS, n=1)
+        hint = f"did you mean {close[0]!r}?" if close else f"give [r, g, b] or one of {', '.join(COLORS)}"
+        raise ValueError(f"unknown colour {value!r}; {hint}")
+    return COLORS[value]
+
+
+Color = Annotated[tuple[float, float, float], BeforeValidator(_named_color)]
+
+RobotMetric = Literal[ROBOT_METRICS]
+Metric = Literal[CHECKABLE_METRICS]
+
+#: Keys whose string values are file names, resolved against the file that wrote them.
+FILE_KEYS = ("urdf", "file")
+
+
+class InitialPose(Strict):
+    """Where a robot starts, at rest: x, y in m, theta in rad."""
+
+    x: float = 0.0
+    y: float = 0.0
+    theta: float = 0.0
+
+
+class RobotSpec(Strict):
+    """One robot: its model, where it starts, what it follows, its controller, sensors and estimator."""
+
+    name: str = Field("robot", pattern=_NAME)
+    color: Color | None = Field(None, description=f"RGB in 0..1 or one of {', '.join(COLORS)}")
+    urdf: str = Field(str(BUNDLED_URDF), description="URDF file, relative to the scenario file")
+    left_wheel_joint: str = "left_wheel_joint"
+    right_wheel_joint: str = "right_wheel_joint"
+    initial_pose: InitialPose = InitialPose()
+    path: PathSpec
+    speed_profile: SpeedProfile = SpeedProfile()
+    controller: ControllerConfig = ControllerConfig()
+    sensors: SensorsConfig = SensorsConfig()
+    estimator: EstimatorSpec = TruthConfig()
+    criteria: dict[RobotMetric, Criterion] = Field(
+        default_factory=dict, description="pass/fail bounds on this robot's metrics (override the scenario's)"
+    )
+
+    @field_validator("urdf")
+    @classmethod
+    def _urdf_exists(cls, urdf: str) -> str:
+        if not Path(urdf).is_file():
+            raise ValueError(f"no such file {urdf!r}")
+        return urdf
+
+    @field_validator("color")
+    @classmethod
+    def _color_in_range(cls, color):
+        if color is not None and not all(0.0 <= c <= 1.0 for c in color):
+            raise ValueError(f"RGB components must be in 0..1 (got {list(color)})")
+        return color
+
+    @model_validator(mode="after")
+    def _profile_fits_the_path(self) -> RobotSpec:
+        problem = self.speed_profile.check(self.path.start_speed())
+        if problem:
+            raise ValueError(f"speed_profile: {problem}")
+        return self
+
+
+class MetricsConfig(Strict):
+    """Thresholds the settling metrics use."""
+
+    settle_tolerance: PositiveFloat = Field(
+        0.02, description="settling_time and recovery times: the true position error stays below this, m"
+    )
+    g_settle_tolerance: PositiveFloat = Field(
+        0.01, description="g_settling_time: g stays within this fraction of g_final"
+    )
+
+
+class GuardsConfig(Strict):
+    """Divergence guards: a run that breaks one ends early and fails, with the reason."""
+
+    max_tilt: PositiveFloat = Field(0.8, description="the robot has tipped over beyond this tilt, rad")
+    bounds: PositiveFloat = Field(50.0, description="the robot has left the square |x|, |y| <= bounds, m")
+
+
+class Scenario(Strict):
+    """A whole scenario, resolved: every default written out, file paths absolute."""
+
+    name: str = Field(pattern=_NAME, description="names the output folder videos/<name>/")
+    seed: int = Field(0, ge=0, description="seeds every random stream of the run")
+    duration: PositiveFloat = Field(description="simulated time, s")
+    physics_hz: PositiveFloat = Field(PHYSICS_HZ, description="physics steps per second")
+    robots: list[RobotSpec] = Field(min_length=1)
+    disturbances: list[DisturbanceSpec] = Field(default_factory=list)
+    metrics: MetricsConfig = MetricsConfig()
+    guards: GuardsConfig = GuardsConfig()
+    criteria: dict[Metric, Criterion] = Field(
+        default_factory=dict, description="pass/fail bounds on metrics, for every robot (or the scenario)"
+    )
+    tolerances: dict[Metric, Tolerance] = Field(
+        default_factory=dict, description="how far metrics may move from their baseline (runner check)"
+    )
+    seeds: int = Field(1, ge=1, description="run this many seeds (seed, seed + 1, ...); compare medians")
+    video: VideoConfig = VideoConfig()
+    figures: bool = Field(True, description="write the paper-style figures (PNG) with the results")
+    group: str | None = Field(
+        None, description="variants sharing a group get comparison figures; default: a matrix's variants"
+    )
+    variant: dict[str, Any] = Field(default_factory=dict, description="set by matrix: this variant's values")
+
+    @model_validator(mode="after")
+    def _unique_robot_names(self) -> Scenario:
+        names = [r.name for r in self.robots]
+        if len(set(names)) != len(names):
+            raise ValueError(f"robot names must be unique (got {names})")
+        return self
+
+    def steps_per_tick(self, robot: RobotSpec) -> int:
+        """Physics steps per control period of `robot` (a whole number, checked at load)."""
+        return round(robot.controller.Ts * self.physics_hz)
+
+    def steps_per_sample(self, robot: RobotSpec, rate: float | None) -> int:
+        """Physics steps between two readings of a sensor at `rate` Hz (None: the control rate)."""
+        return self.steps_per_tick(robot) if rate is None else round(self.physics_hz / rate)
+
+    def with_colors(self) -> Scenario:
+        """This scenario with every robot's colour written out: its own, or the palette's in order."""
+        palette = list(COLORS.values())
+        robots = [
+            r if r.color is not None else r.model_copy(update={"color": palette[i % len(palette)]})
+            for i, r in enumerate(self.robots)
+        ]
+        return self.model_copy(update={"robots": robots})
+
+
+_SHORT_FORM = ("robot", "path", "controller")
+_INTERNAL_KEYS = ("variant",)  # set by the loader, not written by users
+
+
+def load_scenarios(path: str | Path, overrides: list[str] = ()) -> list[Scenario]:
+    """Read, compose, validate and resolve a scenario file: one Scenario per matrix variant.
+
+    Raises ScenarioError listing every problem of every variant, in file order.
+    """
+    source = load_document(Path(path))
+    if not isinstance(source.data, dict):
+        raise ScenarioError([f"{source.mark(())}: (top level): must be a mapping of keys"])
+    apply_overrides(source, list(overrides))
+    scenarios, problems = [], []
+    for variant, variant_source in expand_matrix(source):
+        scenario, found = _validate(variant_source, variant)
+        scenarios.append(scenario)
+        problems += [p for p in found if p not in problems]
+    if problems:
+        raise ScenarioError([text for _, text in sorted(problems)])
+    return scenarios
+
+
+def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
+    """Like load_scenarios, for a file without a matrix."""
+    scenarios = load_scenarios(path, overrides)
+    if len(scenarios) != 1:
+        raise ScenarioError([f"{path}: has {len(scenarios)} matrix variants: use load_scenarios"])
+    return scenarios[0]
+
+
+def _validate(source: YamlSource, variant: dict) -> tuple[Scenario | None, list]:
+    """Validate one variant; returns the Scenario (or None) and its problems as ((file, line, col), text)."""
+    data, to_user = _expand_short_form(source.data)
+    data.setdefault("name", source.path.stem)
+    data["variant"] = variant
+    _resolve_files(data, source, to_user, ())
+    try:
+        context = {"physics_hz": data.get("physics_hz", PHYSICS_HZ), "robot_names": _robot_names(data)}
+        scenario = Scenario.model_validate(data, context=context)
+        return scenario.with_colors(), []
+    except ValidationError as exc:
+        problems = [_describe(data, err, to_user) for err in exc.errors()]
+    located = []
+    for loc, msg in problems:
+        mark = source.mark(to_user(loc))
+        located.append(((mark.origin, mark.line, mark.column), f"{mark}: {dotted(to_user(loc))}: {msg}"))
+    return None, located
+
+
+def _robot_names(data: dict) -> list[str] | None:
+    """The robot names the data gives (defaults included), for checking names that refer to them."""
+    robots = data.get("robots")
+    if not isinstance(robots, list):
+        return None
+    return [r.get("name", "robot") if isinstance(r, dict) else None for r in robots]
+
+
+def _resolve_files(node, source: YamlSource, to_user, loc: Loc) -> None:
+    """Make the file names under FILE_KEYS absolute, relative to the file that wrote each of them."""
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for key, value in list(items):
+        here = loc + (key,)
+        if key in FILE_KEYS and isinstance(value, str):
+            origin = Path(source.mark(to_user(here)).origin)
+            base = origin.parent if origin.is_file() else Path.cwd()
+            node[key] = str((base / value).resolve())
+        else:
+            _resolve_files(value, source, to_user, here)
+
+
+def _expand_short_form(data: dict):
+    """Rewrite `robot:`/`path:`/`controller:` at the top level into a one-robot `robots:` list.
+
+    Returns a copy of the data and a function mapping a key path of it back to the user's.
+    """
+    if not any(key in data for key in _SHORT_FORM) or "robots" in data:
+        # With `robots` too, validation reports the short-form keys as unknown next to it.
+        return dict(data), lambda loc: loc
+    robot = data.get("robot", {})
+    robot = dict(robot) if isinstance(robot, dict) else robot
+    if isinstance(robot, dict):
+        robot.update({key: data[key] for key in ("path", "controller") if key in data})
+    rest = {key: value for key, value in data.items() if key not in _SHORT_FORM}
+
+    def to_user(loc: Loc) -> Loc:
+        if loc[:2] != ("robots", 0):
+            return loc
+        if loc[2:3] in (("path",), ("controller",)):
+            return loc[2:]
+        return ("robot",) + loc[2:]
+
+    return {**rest, "robots": [robot]}, to_user
+
+
+def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
+    """The key path (into `data`) and the message of one pydantic error."""
+    loc = _data_loc(data, err["loc"], keep_last=err["type"] == "missing")
+    kind, ctx, got = err["type"], err.get("ctx", {}), err.get("input")
+    if kind == "extra_forbidden":
+        mapping = loc[:-1]
+        # Keys the user writes elsewhere (the short form hoists `path:` out of `robot:`) are not offered.
+        allowed = [
+            k for k in _allowed_keys(data, mapping) if to_user(mapping + (k,))[:-1] == to_user(mapping)
+        ]
+        if mapping == () and to_user(("robots", 0)) != ("robots", 0):  # the short form's top level
+            allowed = sorted({*allowed, *_SHORT_FORM} - {"robots"})
+        allowed = [k for k in allowed if k not in _INTERNAL_KEYS]
+        close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
+        what = "unknown key" + (
+            f"; did you mean {close[0]!r}?" if close else f" (allowed: {', '.join(allowed)})"
+        )
+    elif kind == "string_pattern_mismatch" and ctx.get("pattern") == _NAME:
+        what = f"may only hold letters, digits and _ . = - (got {got!r})"
+    elif kind == "missing":
+        what = "required key is missing"
+    elif kind in _BOUNDS:
+        what = f"must be {_BOUNDS[kind]} {ctx[_BOUNDS_CTX[kind]]} (got {got!r})"
+    elif kind == "literal_error":
+        options = re.findall(r"'([^']*)'", ctx["expected"])
+        close = difflib.get_close_matches(str(got), options, n=1)
+        what = (
+            f"did you mean {close[0]!r}? (got {got!r})"
+            if close
+            else f"must be one of {ctx['expected']} (got {got!r})"
+        )
+    elif kind == "union_tag_invalid":
+        what = f"unknown type {ctx['tag']!r}; expected one of {ctx['expected_tags']}"
+    elif kind == "union_tag_not_found":
+        what = f"needs a 'type:' key, one of {', '.join(PATH_KINDS)}"
+    elif kind == "value_error":
+        what = str(ctx.get("error", err["msg"]))
+    else:
+        what = f"{err['msg'][0].lower()}{err['msg'][1:]} (got {got!r})"
+    return loc, what
+
+
+_BOUNDS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
+_BOUNDS_CTX = {"greater_than": "gt", "greater_than_equal": "ge", "less_than": "lt", "less_than_equal": "le"}
+
+
+def _data_loc(data, loc: tuple, keep_last: bool) -> Loc:
+    """Drop pydantic's extra segments (union tags, validator names) so `loc` indexes `data`.
+
+    A discriminated union puts the member's tag right after the item it validates; it is skipped
+    there even when a field of the same name exists (a `force` disturbance has a `force` field).
+    """
+    out, node, tag = [], data, None
+    for i, seg in enumerate(loc):
+        if seg == tag:
+            tag = None
+            continue
+        tag = None
+        if (
+            isinstance(node, dict)
+            and seg in node
+            or isinstance(node, list)
+            and isinstance(seg, int)
+            and 0 <= seg < len(node)
+        ):
+            out.append(seg)
+            node = node[seg]
+            tag = node.get("type") if isinstance(node, dict) else None
+        elif keep_last and i == len(loc) - 1:
+            out.append(seg)
+    return tuple(out)
+
+
+@functools.cache
+def json_schema() -> dict:
+    """The scenario's JSON Schema (as `runner schema` prints it), for editors and for key suggestions."""
+    return Scenario.model_json_schema()
+
+
+def _allowed_keys(data, loc: Loc) -> list[str]:
+    """The keys the schema allows in the mapping at `loc` of `data`."""
+    schema = json_schema()
+    node, value = schema, data
+    for seg in loc:
+        node = _resolve(schema, node, value)
+        node = node.get("items", {}) if isinstance(seg, int) else node.get("properties", {}).get(seg, {})
+        value = value[seg]
+    return sorted(_resolve(schema, node, value).get("properties", {}))
+
+
+def _resolve(schema: dict, node: dict, value) -> dict:
+    """Follow $ref and pick the union member that `value` is meant to be (by its `type:`)."""
+    while True:
+        if "$ref" in node:
+            node = schema["$defs"][node["$ref"].rsplit("/", 1)[-1]]
+        elif "oneOf" in node or "anyOf" in node:
+            options = [_resolve(schema, o, value) for o in node.get("oneOf", node.get("anyOf"))]
+            tag = value.get("type") if isinstance(value, dict) else None
+            typed = [o for o in options if o.get("properties", {}).get("type", {}).get("const") == tag]
+            node = (typed or [o for o in options if "properties" in o] or [{}])[0]
+        else:
+            return node

@@ -1,0 +1,54 @@
+"""The command path from the controller to the motors: the control link and the actuator lag.
+
+The paper's robot is driven over a network: a command may arrive `latency` late or not at all (a
+dropped packet leaves the last command in force). The motors then follow their targets with an
+optional first-order lag. Both can be switched on mid-run by disturbances.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+from runner.sim.world import SimRobot
+
+
+class Actuator:
+    """One robot's link and motor-target filter, advanced once per physics step."""
+
+    def __init__(self, body: SimRobot, rng: np.random.Generator, physics_dt: float):
+        self.body = body
+        self.rng = rng
+        self.physics_dt = physics_dt
+        self.latency_steps = 0
+        self.drop_prob = 0.0
+        self.time_constant: float | None = None
+        self.in_flight: deque[tuple[int, float, float]] = deque()
+        self.command = (0.0, 0.0)  # the last command that arrived, rad/s
+        self.applied = (0.0, 0.0)  # the motor targets in force, rad/s
+
+    def send(self, step: int, left: float, right: float) -> bool:
+        """Send wheel speeds (rad/s) at physics step `step`; returns True if the link dropped them."""
+        if self.drop_prob and self.rng.random() < self.drop_prob:
+            return True
+        self.in_flight.append((step + self.latency_steps, left, right))
+        return False
+
+    def step(self, step: int) -> None:
+        """Deliver what has arrived by `step`, filter it, and set the motors if their targets changed."""
+        if not self.in_flight and self.time_constant is None:
+            return
+        while self.in_flight and self.in_flight[0][0] <= step:
+            _, left, right = self.in_flight.popleft()
+            self.command = (left, right)
+        target = self.command
+        if self.time_constant is not None:
+            keep = math.exp(-self.physics_dt / self.time_constant)
+            target = tuple(
+                keep * a + (1.0 - keep) * c for a, c in zip(self.applied, self.command, strict=True)
+            )
+        if target != self.applied:
+            self.applied = target
+            self.body.set_wheel_speeds(*target)

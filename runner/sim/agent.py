@@ -1,0 +1,126 @@
+"""One robot in the loop: its sensors, estimator, controller, command path and its record.
+
+Per control tick the agent checks the divergence guards, hands the pending sensor readings to the
+estimator, runs the controller on the believed pose and sends the wheel speeds through its link.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from runner.core.control import AdaptiveController
+from runner.core.drive import wheel_speeds
+from runner.core.geometry import Pose, wrap_angle
+from runner.core.seeding import stream
+from runner.core.sensors import Encoders, FixReading, Gyro, PositionFix
+from runner.errors import Diverged
+from runner.estimation.estimators import NO_COVARIANCE, Measurements, build_estimator
+from runner.scenario.schema import RobotSpec, Scenario
+from runner.sim.actuation import Actuator
+from runner.sim.schedule import Schedule
+from runner.sim.world import SimRobot, yaw_of
+from runner.trace.record import COLUMNS
+
+
+def check_guards(name: str, t: float, x: float, y: float, quat, guards) -> None:
+    """Raise Diverged if the pose is not finite, the robot tipped over or left the bounds."""
+    qx, qy, _, _ = quat
+    if not all(math.isfinite(v) for v in (x, y, *quat)):
+        raise Diverged(f"robot {name!r}: non-finite pose at t = {t:.2f} s")
+    tilt = math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (qx * qx + qy * qy))))
+    if tilt > guards.max_tilt:
+        raise Diverged(f"robot {name!r} tipped over at t = {t:.2f} s (tilt {tilt:.2f} rad)")
+    if max(abs(x), abs(y)) > guards.bounds:
+        raise Diverged(f"robot {name!r} left the bounds (|x|, |y| <= {guards.bounds:g} m) at t = {t:.2f} s")
+
+
+class Agent:
+    """One robot in the loop: its sensors, estimator, controller, actuator and its record."""
+
+    def __init__(self, spec: RobotSpec, scenario: Scenario, body: SimRobot, ticks: int):
+        self.spec = spec
+        self.body = body
+        hz = scenario.physics_hz
+        self.steps_per_tick = scenario.steps_per_tick(spec)
+        start = spec.initial_pose
+        self.controller = AdaptiveController(spec.controller)
+        self.estimator = build_estimator(
+            spec.estimator, Pose(start.x, start.y, start.theta), body.geometry, spec.sensors
+        )
+        self.actuator = Actuator(body, stream(scenario.seed, spec.name, "link"), 1.0 / hz)
+        sensors, seed, period = spec.sensors, scenario.seed, 1.0 / hz
+        self.encoder_steps = scenario.steps_per_sample(spec, sensors.encoders.rate)
+        self.encoders = Encoders(
+            sensors.encoders, stream(seed, spec.name, "encoders"), self.encoder_steps * period
+        )
+        self.gyro, self.gyro_steps = None, 0
+        if sensors.gyro is not None:
+            self.gyro_steps = scenario.steps_per_sample(spec, sensors.gyro.rate)
+            self.gyro = Gyro(sensors.gyro, stream(seed, spec.name, "gyro"), self.gyro_steps * period)
+        self.fix, self.fix_steps = None, 0
+        if sensors.fix is not None:
+            self.fix_steps = scenario.steps_per_sample(spec, sensors.fix.rate)
+            self.fix = PositionFix(sensors.fix, stream(seed, spec.name, "fix"))
+        self.last_heading = start.theta
+        self.angles: tuple[int, tuple[float, float]] = (-1, (0.0, 0.0))  # (step, wheel angles) last read
+        self.pending: list = []
+        self.latest = {"enc": (np.nan, np.nan), "gyro": np.nan}
+        self.record = np.full((ticks, len(COLUMNS)), np.nan)
+        self.tick_count = 0
+
+    def sense(self, step: int, t: float) -> None:
+        """Sample the sensors due at this physics step; their readings wait for the next tick."""
+        if step % self.encoder_steps == 0:
+            self.angles = (step, self.body.wheel_angles())
+            reading = self.encoders.read(t, self.angles[1])
+            self.pending.append(reading)
+            self.latest["enc"] = (reading.left, reading.right)
+        if self.gyro is not None and step % self.gyro_steps == 0:
+            heading = self.body.pose().theta
+            mean_rate = wrap_angle(heading - self.last_heading) / self.gyro.period
+            self.last_heading = heading
+            reading = self.gyro.read(t, mean_rate)
+            self.pending.append(reading)
+            self.latest["gyro"] = reading.rate
+        if self.fix is not None:
+            if step % self.fix_steps == 0:
+                (x, y, _), _ = self.body.base_state()
+                self.fix.measure(t, x, y)
+            self.pending.extend(self.fix.deliver(t))
+
+    def tick(self, step: int, t: float, schedule: Schedule, guards) -> None:
+        """Check the guards, estimate from the pending readings, control, send the command, record."""
+        (x, y, z), quat = self.body.base_state()
+        check_guards(self.spec.name, t, x, y, quat, guards)
+        truth = Pose(x, y, yaw_of(quat))
+        schedule.on_tick(self, step, t, x, y)
+        readings, self.pending = self.pending, []
+        believed = self.estimator.update(Measurements(t, truth, readings))
+        ref = self.spec.path.reference(t, self.spec.speed_profile)
+        out = self.controller.step(ref, believed)
+        left, right = wheel_speeds(out.v, out.w, self.body.geometry)
+        dropped = self.actuator.send(step, left, right)
+        self.actuator.step(step)
+        fixes = [r for r in readings if isinstance(r, FixReading)]
+        fix = (fixes[-1].x, fixes[-1].y, fixes[-1].t_measured) if fixes else (np.nan,) * 3
+        cov = self.estimator.covariance if self.estimator.covariance is not None else NO_COVARIANCE
+        updates = self.estimator.last_updates
+        fixes_done = [u for u in updates if u.sensor == "fix"]
+        gyro_done = [u for u in updates if u.sensor == "gyro" and u.applied]
+        fix_nis = next((u.nis for u in reversed(fixes_done) if u.applied), np.nan)
+        self.record[self.tick_count] = (
+            t, ref.x, ref.y, ref.theta, ref.v, ref.w,
+            x, y, truth.theta,
+            believed.x, believed.y, believed.theta,
+            cov[0, 0], cov[0, 1], cov[1, 1], cov[2, 2], cov[0, 2], cov[1, 2],
+            out.e1, out.e2, out.e3, out.J, out.g, out.dJdt, out.g_bound,
+            out.v, out.w, left, right, float(dropped), *self.actuator.applied,
+            *self.latest["enc"], self.latest["gyro"], *fix,
+            sum(u.applied for u in fixes_done), sum(u.status == "rejected" for u in fixes_done), fix_nis,
+            sum(u.applied for u in gyro_done), np.mean([u.nis for u in gyro_done]) if gyro_done else np.nan,
+            *(self.angles[1] if self.angles[0] == step else self.body.wheel_angles()),
+            z, *quat,
+        )  # fmt: skip
+        self.tick_count += 1
