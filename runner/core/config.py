@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Any, TypeVar
+
 from pydantic import BaseModel, ConfigDict, ValidationInfo
+
+Model = TypeVar("Model", bound=BaseModel)
 
 
 class Strict(BaseModel):
@@ -22,7 +26,7 @@ class Registry(dict):
         super().__init__()
         self.what = what
 
-    def register(self, config_class: type[Strict], entry=None):
+    def register(self, config_class: type[Model], entry: Any = None) -> type[Model]:
         """Register `config_class` (with `entry`, default the class itself); usable as a decorator."""
         name = config_class.model_fields["type"].default
         if name in self:

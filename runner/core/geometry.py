@@ -4,6 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, TypeVar
+
+if TYPE_CHECKING:
+    import numpy as np
+
+Angle = TypeVar("Angle", float, "np.ndarray")
 
 
 @dataclass(frozen=True, slots=True)
@@ -15,6 +21,6 @@ class Pose:
     theta: float
 
 
-def wrap_angle(angle):
+def wrap_angle(angle: Angle) -> Angle:
     """Wrap an angle in rad (float or numpy array) to [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi

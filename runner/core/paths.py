@@ -36,7 +36,16 @@ class Reference:
     dy: float
 
 
-def feedforward(x, y, dx, dy, ddx, ddy, reverse: bool = False, tangent=None) -> Reference:
+def feedforward(
+    x: float,
+    y: float,
+    dx: float,
+    dy: float,
+    ddx: float,
+    ddy: float,
+    reverse: bool = False,
+    tangent: tuple[float, float] | None = None,
+) -> Reference:
     """Feed-forward speeds and heading from the path derivatives, eqs 4-6 (k = 1 when reversing).
 
     Where the path speed is ~0 (a speed profile at rest) eq 5 is taken as 0 and eq 6 as the
@@ -100,6 +109,10 @@ class SpeedProfile(Strict):
 CONSTANT_SPEED = SpeedProfile()
 
 
+#: (x, y, dx, dy, ddx, ddy) of a path in its own frame: m, m/s, m/s^2.
+LocalState = tuple[float, float, float, float, float, float]
+
+
 class PathBase(Strict):
     """Common fields: where the path's frame sits in the world, and the driving direction."""
 
@@ -107,7 +120,7 @@ class PathBase(Strict):
     heading: float = Field(0.0, description="frame rotation in the world, rad")
     reverse: bool = Field(False, description="drive the path backwards (eqs 4, 6 with k = 1)")
 
-    def local(self, t: float) -> tuple[float, float, float, float, float, float]:
+    def local(self, t: float) -> LocalState:
         """(x, y, dx, dy, ddx, ddy) at time t (s) in the path frame: m, m/s, m/s^2."""
         raise NotImplementedError
 
@@ -160,12 +173,12 @@ class Circle(PathBase):
             object.__setattr__(self, "speed", lap / self.period)
         else:
             object.__setattr__(self, "speed", self.speed or 0.3)
-        object.__setattr__(self, "period", lap / self.speed)
+        object.__setattr__(self, "period", lap / self.speed)  # type: ignore[operator]  # set just above
         return self
 
-    def local(self, t):
+    def local(self, t: float) -> LocalState:
         r = self.radius
-        rate = self.speed / r * (1.0 if self.direction == "ccw" else -1.0)
+        rate = self.speed / r * (1.0 if self.direction == "ccw" else -1.0)  # type: ignore[operator]  # set by the validator
         a = self.start_angle + rate * t
         c, s = math.cos(a), math.sin(a)
         return r * c, r * s, -r * rate * s, r * rate * c, -r * rate**2 * c, -r * rate**2 * s
@@ -180,7 +193,7 @@ class Sinusoid(PathBase):
     wavelength: PositiveFloat = Field(6.0, description="m")
     speed: PositiveFloat = Field(0.25, description="forward speed along the x axis, m/s")
 
-    def local(self, t):
+    def local(self, t: float) -> LocalState:
         k = 2.0 * math.pi / self.wavelength
         v, a = self.speed, self.amplitude
         phase = k * v * t
@@ -201,7 +214,7 @@ class Line(PathBase):
     type: Literal["line"] = "line"
     speed: PositiveFloat = Field(0.3, description="m/s")
 
-    def local(self, t):
+    def local(self, t: float) -> LocalState:
         return self.speed * t, 0.0, self.speed, 0.0, 0.0, 0.0
 
 
@@ -213,7 +226,7 @@ class FigureEight(PathBase):
     size: PositiveFloat = Field(1.5, description="half the width a of the eight, m")
     period: PositiveFloat = Field(40.0, description="time for the whole eight, s")
 
-    def local(self, t):
+    def local(self, t: float) -> LocalState:
         a, w = self.size, 2.0 * math.pi / self.period
         s1, c1 = math.sin(w * t), math.cos(w * t)
         s2, c2 = math.sin(2 * w * t), math.cos(2 * w * t)
@@ -251,7 +264,7 @@ class Waypoints(PathBase):
 
         if (self.points is None) == (self.file is None):
             raise ValueError("give points or file")
-        points = np.array(self.points if self.points is not None else _read_points(self.file), dtype=float)
+        points = np.array(self.points if self.points is not None else _read_points(self.file), dtype=float)  # type: ignore[arg-type, type-var]  # one of the two is set
         if points.ndim != 2 or points.shape[1] != 2 or len(points) < (3 if self.closed else 2):
             raise ValueError(f"needs at least {3 if self.closed else 2} [x, y] points")
         if self.closed and np.allclose(points[0], points[-1]):
@@ -276,7 +289,7 @@ class Waypoints(PathBase):
         self._length = float(arc[-1])
         return self
 
-    def local(self, t):
+    def local(self, t: float) -> LocalState:
         s = self.speed * t
         if self.closed:
             s %= self._length
@@ -299,7 +312,7 @@ def _read_points(file: str) -> list[tuple[float, float]]:
             lines = text.read().splitlines()
     except OSError as exc:
         raise ValueError(f"cannot read {file!r} ({exc.strerror})") from None
-    points = []
+    points: list[tuple[float, float]] = []
     for number, line in enumerate(lines, 1):
         text = line.split("#", 1)[0].strip()
         if not text:

@@ -125,7 +125,7 @@ class Encoders:
         self.lost = np.zeros(2, dtype=np.int64)
         self.previous_angles: np.ndarray | None = None
 
-    def read(self, t: float, angles: tuple[float, float]) -> EncoderReading:
+    def read(self, t: float, angles: tuple[float, float] | np.ndarray) -> EncoderReading:
         """Counts for the true wheel angles (rad, left and right) at time t (counts start at 0)."""
         angles = np.asarray(angles, dtype=float)
         if self.previous_angles is None:

@@ -148,8 +148,8 @@ class _UnicycleEKF(ExtendedKalmanFilter):
         self.layout = layout
         self.track_width = track_width
 
-    def predict_x(self, u=0) -> None:
-        self.x = models.propagate(self.x, self.layout, *u, self.track_width)
+    def predict_x(self, u: tuple[float, float, float] = 0) -> None:  # type: ignore[assignment]  # filterpy's default
+        self.x: np.ndarray = models.propagate(self.x, self.layout, *u, self.track_width)
 
 
 class EkfEstimator:
@@ -245,7 +245,7 @@ class EkfEstimator:
         """Estimated (left, right) scale factors, true / reported travel (None if not estimated)."""
         if self.layout.scale is None:
             return None
-        return tuple(float(self._kf.x[i, 0]) for i in self.layout.scale)
+        return tuple(float(self._kf.x[i, 0]) for i in self.layout.scale)  # type: ignore[return-value]  # two indices
 
     @property
     def wheel_radii(self) -> tuple[float, float] | None:

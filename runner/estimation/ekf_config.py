@@ -8,6 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -64,8 +65,8 @@ def encoder_quantisation_std(wheel_radius: float, ticks_per_rev: int) -> float:
     return 2.0 * math.pi * wheel_radius / ticks_per_rev / math.sqrt(6.0)
 
 
-def _override(description: str, strictly_positive: bool = False):
-    bound = {"gt": 0.0} if strictly_positive else {"ge": 0.0}
+def _override(description: str, strictly_positive: bool = False) -> Any:
+    bound: dict[str, Any] = {"gt": 0.0} if strictly_positive else {"ge": 0.0}
     return Field(None, **bound, description=f"{description}; null: the sensor settings' value")
 
 

@@ -8,8 +8,9 @@ returns. An estimator kind is a config class (its `type:` and options) registere
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
@@ -28,6 +29,21 @@ class Measurements:
     t: float
     truth: Pose
     readings: list = field(default_factory=list)
+
+
+class Estimator(Protocol):
+    """What the engine uses of an estimator."""
+
+    @property
+    def covariance(self) -> np.ndarray | None:
+        """Covariance (3, 3) of (x, y, theta), or None."""
+
+    @property
+    def last_updates(self) -> Sequence[Any]:
+        """This tick's update results (the EKF's NIS and gating)."""
+
+    def update(self, measurements: Measurements) -> Pose:
+        """The believed pose after this tick's measurements."""
 
 
 class TruthConfig(Strict):
@@ -55,7 +71,9 @@ class TruthEstimator:
     last_updates: tuple = ()
 
     @classmethod
-    def build(cls, config: TruthConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+    def build(
+        cls, config: TruthConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig
+    ) -> TruthEstimator:
         return cls()
 
     def update(self, measurements: Measurements) -> Pose:
@@ -69,7 +87,9 @@ class OdometryEstimator:
     last_updates: tuple = ()
 
     @classmethod
-    def build(cls, config: OdometryConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+    def build(
+        cls, config: OdometryConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig
+    ) -> OdometryEstimator:
         """Dead reckoning with the URDF's wheel radius and the odometry model's track width."""
         track = odometry_track_width(geometry, sensors)
         return cls(initial, geometry.wheel_radius, track, sensors.encoders.ticks_per_rev)
@@ -100,7 +120,9 @@ class EkfFusion:
     """
 
     @classmethod
-    def build(cls, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+    def build(
+        cls, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig
+    ) -> EkfFusion:
         return cls(config, initial, geometry, sensors)
 
     def __init__(self, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
@@ -178,7 +200,12 @@ def odometry_track_width(geometry: DriveGeometry, sensors: SensorsConfig) -> flo
     return geometry.track_width * (1.0 + sensors.encoders.track_width_error)
 
 
-def build_estimator(config: Strict, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+def build_estimator(
+    config: TruthConfig | OdometryConfig | EkfSpec,
+    initial: Pose,
+    geometry: DriveGeometry,
+    sensors: SensorsConfig,
+) -> Estimator:
     """The estimator for `config`, starting from the known initial pose."""
     return ESTIMATORS[config.type][1].build(config, initial, geometry, sensors)
 
