@@ -255,13 +255,10 @@ class Waypoints(PathBase):
     speed: PositiveFloat = Field(0.3, description="speed along the path, m/s")
     closed: bool = False
 
-    _spline: Any = PrivateAttr()  # scipy's CubicSpline, against arc length
-    _length: float = PrivateAttr()
+    _fitted: Any = PrivateAttr(None)  # (scipy's CubicSpline against arc length, length in m)
 
     @model_validator(mode="after")
-    def _build_spline(self) -> Waypoints:
-        from scipy.interpolate import CubicSpline  # scipy loads in ~0.5 s: only for waypoint paths
-
+    def _check_points(self) -> Waypoints:
         if (self.points is None) == (self.file is None):
             raise ValueError("give points or file")
         points = np.array(self.points if self.points is not None else _read_points(self.file), dtype=float)  # type: ignore[arg-type, type-var]  # one of the two is set
@@ -275,19 +272,40 @@ class Waypoints(PathBase):
         if np.any(steps < 1e-9):
             raise ValueError("consecutive points must differ")
         object.__setattr__(self, "points", [tuple(p) for p in (points[:-1] if self.closed else points)])
-        bc = "periodic" if self.closed else "natural"
-        knots = np.concatenate([[0.0], np.cumsum(steps)])
-        spline = CubicSpline(knots, points, bc_type=bc)
-        # Resample densely and re-fit against arc length, so the spline's parameter is arc length.
-        fine = np.linspace(0.0, knots[-1], 50 * len(points))
-        speed = np.hypot(*spline(fine, 1).T)
-        arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(fine))])
-        samples = spline(fine)
-        if self.closed:
-            samples[-1] = samples[0]
-        self._spline = CubicSpline(arc, samples, bc_type=bc)
-        self._length = float(arc[-1])
         return self
+
+    def _fit(self) -> tuple[Any, float]:
+        """The spline against arc length and its length (m), fitted on first use.
+
+        scipy loads in ~0.5 s: fitting late keeps loading and linting a scenario free of it.
+        """
+        if self._fitted is None:
+            from scipy.interpolate import CubicSpline
+
+            points = np.array(self.points, dtype=float)
+            if self.closed:
+                points = np.vstack([points, points[:1]])
+            steps = np.hypot(*np.diff(points, axis=0).T)
+            bc = "periodic" if self.closed else "natural"
+            knots = np.concatenate([[0.0], np.cumsum(steps)])
+            spline = CubicSpline(knots, points, bc_type=bc)
+            # Resample densely and re-fit against arc length, so the spline's parameter is arc length.
+            fine = np.linspace(0.0, knots[-1], 50 * len(points))
+            speed = np.hypot(*spline(fine, 1).T)
+            arc = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(fine))])
+            samples = spline(fine)
+            if self.closed:
+                samples[-1] = samples[0]
+            self._fitted = (CubicSpline(arc, samples, bc_type=bc), float(arc[-1]))
+        return self._fitted
+
+    @property
+    def _spline(self) -> Any:
+        return self._fit()[0]
+
+    @property
+    def _length(self) -> float:
+        return self._fit()[1]
 
     def local(self, t: float) -> LocalState:
         s = self.speed * t

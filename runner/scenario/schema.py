@@ -118,6 +118,8 @@ class RobotSpec(Strict):
 
     @model_validator(mode="after")
     def _profile_fits_the_path(self) -> RobotSpec:
+        if self.speed_profile.stop_at is None:
+            return self  # nothing to fit; a waypoint path's speed would need its spline (scipy)
         problem = self.speed_profile.check(self.path.start_speed())
         if problem:
             raise ValueError(f"speed_profile: {problem}")
