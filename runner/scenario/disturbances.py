@@ -1,9 +1,12 @@
 """Disturbances: pushes, forces, friction patches, payloads, motor degradation, actuator lag, link faults.
 
-A disturbance kind is one class: its fields are its YAML schema, and its `apply` (and, for the ones
-with a time window, `revert`; for forces, `each_step`) say what it does to one robot. Robot
-disturbances fire at a time (`at`) or when the robot first enters a `zone`; friction patches are
-ground zones that act on any wheel inside them.
+A disturbance kind is one class: its fields are its YAML schema, and its `apply` (returning the
+Undo that ends it) or, for forces, `each_step` say what it does to one robot, only through the
+RobotEffects handle the simulator hands in (runner.scenario.effects). Overlapping disturbances of
+one kind compose there (forces and payloads add, motor scales multiply, link faults and lags stack:
+the newest is in force); the end of one never resets another. Robot disturbances fire at a time
+(`at`) or when the robot first enters a `zone`; friction patches are ground zones that act on any
+wheel inside them.
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from typing import Literal
 from pydantic import Field, NonNegativeFloat, PositiveFloat, ValidationInfo, field_validator, model_validator
 
 from runner.core.config import Registry, Strict
+from runner.scenario.effects import RobotEffects, Undo
 
 
 class Zone(Strict):
@@ -69,14 +73,12 @@ class RobotDisturbance(Strict):
         """How many physics steps it acts for once started; None: to the end of the run."""
         return None if self.duration is None else max(1, round(self.duration * physics_hz))
 
-    def apply(self, agent, world) -> None:
-        """Start acting on `agent` (engine.Agent) in `world`."""
+    def apply(self, robot: RobotEffects) -> Undo | None:
+        """Start acting on one robot; returns what ends the effect (None: nothing lasts)."""
+        return None
 
-    def each_step(self, agent, world) -> None:
+    def each_step(self, robot: RobotEffects) -> None:
         """Act during one physics step while active."""
-
-    def revert(self, agent, world) -> None:
-        """Stop acting (at the end of `duration`)."""
 
 
 @register_disturbance
@@ -101,8 +103,8 @@ class Push(RobotDisturbance):
     def window_steps(self, physics_hz: float) -> int | None:
         return 1
 
-    def each_step(self, agent, world) -> None:
-        agent.body.apply_force(tuple(j * world.physics_hz for j in self.impulse), self.point)
+    def each_step(self, robot: RobotEffects) -> None:
+        robot.apply_impulse(self.impulse, self.point)
 
 
 @register_disturbance
@@ -122,8 +124,8 @@ class Force(RobotDisturbance):
     def label(self) -> str:
         return f"force {math.hypot(*self.force):.2g} N"
 
-    def each_step(self, agent, world) -> None:
-        agent.body.apply_force(self.force, self.point)
+    def each_step(self, robot: RobotEffects) -> None:
+        robot.apply_force(self.force, self.point)
 
 
 @register_disturbance
@@ -136,11 +138,8 @@ class Payload(RobotDisturbance):
     def label(self) -> str:
         return f"payload {self.mass:+g} kg"
 
-    def apply(self, agent, world) -> None:
-        agent.body.add_base_mass(self.mass)
-
-    def revert(self, agent, world) -> None:
-        agent.body.add_base_mass(-self.mass)
+    def apply(self, robot: RobotEffects) -> Undo:
+        return robot.add_mass(self.mass)
 
 
 @register_disturbance
@@ -155,11 +154,8 @@ class MotorDegradation(RobotDisturbance):
     def label(self) -> str:
         return f"motor {self.wheel} torque x{self.torque_scale:g} speed x{self.speed_scale:g}"
 
-    def apply(self, agent, world) -> None:
-        agent.body.scale_motor_limits(self.wheel, self.torque_scale, self.speed_scale)
-
-    def revert(self, agent, world) -> None:
-        agent.body.scale_motor_limits(self.wheel, 1.0, 1.0)
+    def apply(self, robot: RobotEffects) -> Undo:
+        return robot.scale_motor_limits(self.wheel, self.torque_scale, self.speed_scale)
 
 
 @register_disturbance
@@ -172,11 +168,8 @@ class ActuatorLag(RobotDisturbance):
     def label(self) -> str:
         return f"actuator lag {self.time_constant:g} s"
 
-    def apply(self, agent, world) -> None:
-        agent.actuator.time_constant = self.time_constant
-
-    def revert(self, agent, world) -> None:
-        agent.actuator.time_constant = None
+    def apply(self, robot: RobotEffects) -> Undo:
+        return robot.set_lag(self.time_constant)
 
 
 @register_disturbance
@@ -190,13 +183,8 @@ class LinkFault(RobotDisturbance):
     def label(self) -> str:
         return f"link {self.latency * 1e3:.0f} ms, {self.drop_prob:.0%} drops"
 
-    def apply(self, agent, world) -> None:
-        agent.actuator.latency_steps = round(self.latency * world.physics_hz)
-        agent.actuator.drop_prob = self.drop_prob
-
-    def revert(self, agent, world) -> None:
-        agent.actuator.latency_steps = 0
-        agent.actuator.drop_prob = 0.0
+    def apply(self, robot: RobotEffects) -> Undo:
+        return robot.set_link(self.latency, self.drop_prob)
 
 
 @register_disturbance

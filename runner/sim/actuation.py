@@ -2,7 +2,8 @@
 
 The paper's robot is driven over a network: a command may arrive `latency` late or not at all (a
 dropped packet leaves the last command in force). The motors then follow their targets with an
-optional first-order lag. Both can be switched on mid-run by disturbances.
+optional first-order lag. Both can be switched on mid-run by disturbances (through
+runner.sim.effects.RobotHandle, which decides what is in force when faults overlap).
 """
 
 from __future__ import annotations
@@ -27,7 +28,16 @@ class Actuator:
         self.time_constant: float | None = None
         self.in_flight: deque[tuple[int, float, float]] = deque()
         self.command = (0.0, 0.0)  # the last command that arrived, rad/s
-        self.applied = (0.0, 0.0)  # the motor targets in force, rad/s
+        self.applied = (0.0, 0.0)  # the filtered command handed to the motors (before their limits), rad/s
+
+    def set_link(self, latency_steps: int, drop_prob: float) -> None:
+        """Delay commands sent from now on by `latency_steps` physics steps; lose each with `drop_prob`."""
+        self.latency_steps = latency_steps
+        self.drop_prob = drop_prob
+
+    def set_lag(self, time_constant: float | None) -> None:
+        """Filter the motor targets with this first-order time constant (s); None: no lag."""
+        self.time_constant = time_constant
 
     def send(self, step: int, left: float, right: float) -> bool:
         """Send wheel speeds (rad/s) at physics step `step`; returns True if the link dropped them."""

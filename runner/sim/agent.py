@@ -19,9 +19,10 @@ from runner.errors import Diverged
 from runner.estimation.estimators import NO_COVARIANCE, Measurements, build_estimator
 from runner.scenario.schema import RobotSpec, Scenario
 from runner.sim.actuation import Actuator
+from runner.sim.effects import RobotHandle
 from runner.sim.schedule import Schedule
 from runner.sim.world import SimRobot, yaw_of
-from runner.trace.record import COLUMNS
+from runner.trace.record import Recorder
 
 
 def check_guards(name: str, t: float, x: float, y: float, quat, guards) -> None:
@@ -50,6 +51,7 @@ class Agent:
             spec.estimator, Pose(start.x, start.y, start.theta), body.geometry, spec.sensors
         )
         self.actuator = Actuator(body, stream(scenario.seed, spec.name, "link"), 1.0 / hz)
+        self.effects = RobotHandle(body, self.actuator, hz)  # what disturbances act through
         sensors, seed, period = spec.sensors, scenario.seed, 1.0 / hz
         self.encoder_steps = scenario.steps_per_sample(spec, sensors.encoders.rate)
         self.encoders = Encoders(
@@ -67,8 +69,7 @@ class Agent:
         self.angles: tuple[int, tuple[float, float]] = (-1, (0.0, 0.0))  # (step, wheel angles) last read
         self.pending: list = []
         self.latest = {"enc": (np.nan, np.nan), "gyro": np.nan}
-        self.record = np.full((ticks, len(COLUMNS)), np.nan)
-        self.tick_count = 0
+        self.record = Recorder(ticks)
 
     def sense(self, step: int, t: float) -> None:
         """Sample the sensors due at this physics step; their readings wait for the next tick."""
@@ -110,17 +111,21 @@ class Agent:
         fixes_done = [u for u in updates if u.sensor == "fix"]
         gyro_done = [u for u in updates if u.sensor == "gyro" and u.applied]
         fix_nis = next((u.nis for u in reversed(fixes_done) if u.applied), np.nan)
-        self.record[self.tick_count] = (
-            t, ref.x, ref.y, ref.theta, ref.v, ref.w,
-            x, y, truth.theta,
-            believed.x, believed.y, believed.theta,
-            cov[0, 0], cov[0, 1], cov[1, 1], cov[2, 2], cov[0, 2], cov[1, 2],
-            out.e1, out.e2, out.e3, out.J, out.g, out.dJdt, out.g_bound,
-            out.v, out.w, left, right, float(dropped), *self.actuator.applied,
-            *self.latest["enc"], self.latest["gyro"], *fix,
-            sum(u.applied for u in fixes_done), sum(u.status == "rejected" for u in fixes_done), fix_nis,
-            sum(u.applied for u in gyro_done), np.mean([u.nis for u in gyro_done]) if gyro_done else np.nan,
-            *(self.angles[1] if self.angles[0] == step else self.body.wheel_angles()),
-            z, *quat,
+        phi_l, phi_r = self.angles[1] if self.angles[0] == step else self.body.wheel_angles()
+        (enc_l, enc_r), (wl_motor, wr_motor) = self.latest["enc"], self.body.motor_targets
+        qx, qy, qz, qw = quat
+        self.record.add(
+            t=t, x_ref=ref.x, y_ref=ref.y, theta_ref=ref.theta, v_ref=ref.v, w_ref=ref.w,
+            x=x, y=y, theta=truth.theta,
+            x_est=believed.x, y_est=believed.y, theta_est=believed.theta,
+            P_xx=cov[0, 0], P_xy=cov[0, 1], P_yy=cov[1, 1], P_tt=cov[2, 2], P_xt=cov[0, 2], P_yt=cov[1, 2],
+            e1=out.e1, e2=out.e2, e3=out.e3, J=out.J, g=out.g, dJdt=out.dJdt, g_bound=out.g_bound,
+            v_cmd=out.v, w_cmd=out.w, wl_cmd=left, wr_cmd=right, cmd_dropped=float(dropped),
+            wl_motor=wl_motor, wr_motor=wr_motor, enc_l=enc_l, enc_r=enc_r, gyro=self.latest["gyro"],
+            fix_x=fix[0], fix_y=fix[1], fix_t=fix[2],
+            fix_applied=sum(u.applied for u in fixes_done),
+            fix_rejected=sum(u.status == "rejected" for u in fixes_done), fix_nis=fix_nis,
+            gyro_applied=sum(u.applied for u in gyro_done),
+            gyro_nis=np.mean([u.nis for u in gyro_done]) if gyro_done else np.nan,
+            phi_l=phi_l, phi_r=phi_r, z=z, qx=qx, qy=qy, qz=qz, qw=qw,
         )  # fmt: skip
-        self.tick_count += 1

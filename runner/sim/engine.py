@@ -17,7 +17,7 @@ from runner.scenario.schema import Scenario
 from runner.sim.agent import Agent
 from runner.sim.schedule import Schedule
 from runner.sim.world import World
-from runner.trace.record import RobotTrace, Trace
+from runner.trace.record import Trace
 
 
 def run(scenario: Scenario, progress: Callable[[float], None] | None = None) -> Trace:
@@ -55,7 +55,7 @@ def run(scenario: Scenario, progress: Callable[[float], None] | None = None) -> 
             failure = str(exc)
     return Trace(
         scenario.model_dump(mode="json"),
-        tuple(RobotTrace(a.spec.name, a.record[: a.tick_count]) for a in agents),
+        tuple(a.record.trace(a.spec.name) for a in agents),
         tuple(events),
         failure,
     )

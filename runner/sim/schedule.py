@@ -16,13 +16,13 @@ class Activation:
         self.start_step = None if waits_for_zone else round((disturbance.at or 0.0) * physics_hz)
         self.end_step: int | None = None
         self.active = False
+        self.undo = None  # what ends its lasting effect, from disturbance.apply
 
 
 class Schedule:
     """Starts, steps and ends every disturbance of a run, recording an event for each change."""
 
     def __init__(self, disturbances, agents, world, events: list):
-        self.world = world
         self.events = events
         self.patches = [d for d in disturbances if isinstance(d, FrictionPatch)]
         self.activations = [
@@ -40,7 +40,7 @@ class Schedule:
             if not act.active and act.start_step == step:
                 self._start(act, step, t)
             if act.active:
-                act.disturbance.each_step(act.agent, self.world)
+                act.disturbance.each_step(act.agent.effects)
                 if act.end_step is not None and step + 1 >= act.end_step:
                     self._end(act, t)
 
@@ -56,13 +56,14 @@ class Schedule:
     def _start(self, act: Activation, step: int, t: float) -> None:
         act.active = True
         act.end_step = None if act.window is None else step + act.window
-        act.disturbance.apply(act.agent, self.world)
+        act.undo = act.disturbance.apply(act.agent.effects)
         self._event(act.agent, t, act.disturbance, "start")
 
     def _end(self, act: Activation, t: float) -> None:
         act.active = False
         act.start_step = -1  # never again
-        act.disturbance.revert(act.agent, self.world)
+        if act.undo is not None:
+            act.undo()
         if act.window != 1:  # an instantaneous push has no end worth telling
             self._event(act.agent, t, act.disturbance, "end")
 

@@ -67,6 +67,7 @@ class SimRobot:
         self.max_torque: tuple[float, float] = max_torque
         self.torque_limit = max_torque  # what the motors can do now (motor degradation lowers it)
         self.speed_limit = (geometry.max_wheel_speed,) * 2
+        self.motor_targets = (0.0, 0.0)  # the velocity targets last sent to the motors, rad/s
         self._axle_in_base = axle_in_base
         self._wheel_friction = tuple(
             pybullet.getDynamicsInfo(body, j, physicsClientId=client)[1] for j in joints
@@ -98,13 +99,15 @@ class SimRobot:
             pybullet.resetJointState(self.body, joint, float(angle), physicsClientId=self.client)
 
     def set_wheel_speeds(self, left: float, right: float) -> None:
-        """Velocity-motor targets in rad/s, within the motors' present speed and torque limits."""
+        """Velocity-motor targets in rad/s, clipped to the motors' present speed limits (kept in
+        `motor_targets`), driven with at most their present torque limits."""
         (limit_l, limit_r) = self.speed_limit
+        self.motor_targets = (min(max(left, -limit_l), limit_l), min(max(right, -limit_r), limit_r))
         pybullet.setJointMotorControlArray(
             self.body,
             self.joints,
             pybullet.VELOCITY_CONTROL,
-            targetVelocities=(min(max(left, -limit_l), limit_l), min(max(right, -limit_r), limit_r)),
+            targetVelocities=self.motor_targets,
             forces=self.torque_limit,
             physicsClientId=self.client,
         )
@@ -137,14 +140,12 @@ class SimRobot:
             self.body, -1, mass=new_mass, localInertiaDiagonal=inertia, physicsClientId=self.client
         )
 
-    def scale_motor_limits(self, wheel: str, torque_scale: float, speed_scale: float) -> None:
-        """Set the motors' limits to fractions of the URDF's, for the "left", "right" or "both" wheels."""
-        chosen = {"left": (0,), "right": (1,), "both": (0, 1)}[wheel]
-        torque, speed = list(self.torque_limit), list(self.speed_limit)
-        for i in chosen:
-            torque[i] = self.max_torque[i] * torque_scale
-            speed[i] = self.geometry.max_wheel_speed * speed_scale
-        self.torque_limit, self.speed_limit = tuple(torque), tuple(speed)
+    def set_motor_scales(self, torque: tuple[float, float], speed: tuple[float, float]) -> None:
+        """Limit the motors (left, right) to these fractions of the URDF's torque and speed limits.
+
+        The new limits act from the next `set_wheel_speeds`."""
+        self.torque_limit = tuple(m * s for m, s in zip(self.max_torque, torque, strict=True))
+        self.speed_limit = tuple(self.geometry.max_wheel_speed * s for s in speed)
 
     def set_wheel_friction(self, wheel: int, longitudinal: float | None, lateral: float | None) -> None:
         """Give wheel 0 (left) or 1 (right) these ground friction coefficients; None restores the URDF's.

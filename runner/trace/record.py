@@ -35,6 +35,15 @@ COLUMNS = (
     "z", "qx", "qy", "qz", "qw",  # rest of the true 3-D pose, for replaying in a renderer
 )  # fmt: skip
 
+#: Column name -> its index in a RobotTrace's `data`: rows are written and read by name, never by position.
+COLUMN = {name: index for index, name in enumerate(COLUMNS)}
+
+#: The trace.npz format this runner writes. 1 (no `version` in the meta): the 50 COLUMNS, with
+#: wl_motor, wr_motor recorded before the motors' speed limit. 2: the meta holds `version`; the motor
+#: columns hold what the motors got. A reader takes any version up to its own (columns it does not
+#: know are dropped, columns the file lacks are NaN) and refuses newer ones.
+TRACE_FORMAT = 2
+
 #: The columns of timeseries.csv, in order: the trace's, then the labels of the robot's disturbance
 #: events since its previous tick ("; "-separated, empty when none).
 CSV_COLUMNS = ("t", "robot") + COLUMNS[1:] + ("events",)
@@ -42,13 +51,32 @@ CSV_COLUMNS = ("t", "robot") + COLUMNS[1:] + ("events",)
 
 @dataclass(frozen=True)
 class RobotTrace:
-    """One robot's record: `data[k, COLUMNS.index(name)]` is column `name` at tick k."""
+    """One robot's record: `data[k, COLUMN[name]]` is column `name` at tick k."""
 
     name: str
     data: np.ndarray  # shape (ticks, len(COLUMNS)), float64
 
     def __getitem__(self, column: str) -> np.ndarray:
-        return self.data[:, COLUMNS.index(column)]
+        return self.data[:, COLUMN[column]]
+
+
+class Recorder:
+    """One robot's record as the engine writes it: a row per control tick, each value by column name."""
+
+    def __init__(self, ticks: int):
+        self.data = np.full((ticks, len(COLUMNS)), np.nan)
+        self.rows = 0
+
+    def add(self, **values: float) -> None:
+        """Write the next row; a column not named stays NaN, an unknown name is a KeyError."""
+        row = self.data[self.rows]
+        for name, value in values.items():
+            row[COLUMN[name]] = value
+        self.rows += 1
+
+    def trace(self, name: str) -> RobotTrace:
+        """The rows written so far, as robot `name`'s record."""
+        return RobotTrace(name, self.data[: self.rows])
 
 
 @dataclass(frozen=True)
@@ -96,10 +124,11 @@ class Trace:
         return labels
 
     def save_npz(self, path: Path) -> None:
-        """trace.npz: every robot's array, the column names and the scenario, losslessly."""
+        """trace.npz: format version, column names, scenario and every robot's array, losslessly."""
         arrays = {f"robot/{r.name}": r.data for r in self.robots}
         meta = json.dumps(
             {
+                "version": TRACE_FORMAT,
                 "scenario": self.scenario,
                 "columns": COLUMNS,
                 "robots": [r.name for r in self.robots],
@@ -112,9 +141,33 @@ class Trace:
 
     @classmethod
     def load_npz(cls, path: Path) -> Trace:
+        """Read a trace.npz of this format version or an older one, its columns matched by name.
+
+        Columns the file lacks are NaN; columns this runner does not know are dropped. A newer
+        version is refused (TraceFormatError) rather than misread.
+        """
         with np.load(path) as npz:
             meta = json.loads(str(npz["meta"]))
-            if tuple(meta["columns"]) != COLUMNS:
-                raise ValueError(f"{path}: recorded with other columns than this runner writes")
-            robots = tuple(RobotTrace(name, npz[f"robot/{name}"]) for name in meta["robots"])
+            version = meta.get("version", 1)
+            if not isinstance(version, int) or version > TRACE_FORMAT:
+                raise TraceFormatError(
+                    f"{path}: trace format {version} is newer than this runner reads (up to {TRACE_FORMAT});"
+                    " update runner to read it"
+                )
+            robots = tuple(
+                RobotTrace(name, _by_name(npz[f"robot/{name}"], meta["columns"])) for name in meta["robots"]
+            )
         return cls(meta["scenario"], robots, tuple(meta["events"]), meta["failure"])
+
+
+class TraceFormatError(ValueError):
+    """A trace.npz this runner cannot read (written by a newer one)."""
+
+
+def _by_name(stored: np.ndarray, columns: list[str]) -> np.ndarray:
+    """`stored` (ticks, len(columns)) laid out as COLUMNS: shared columns copied, missing ones NaN."""
+    data = np.full((len(stored), len(COLUMNS)), np.nan)
+    for index, name in enumerate(columns):
+        if name in COLUMN:
+            data[:, COLUMN[name]] = stored[:, index]
+    return data
