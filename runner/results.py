@@ -12,6 +12,7 @@ import platform
 import shutil
 import sys
 from collections.abc import Callable
+from dataclasses import replace
 from importlib.metadata import version
 from pathlib import Path
 
@@ -19,6 +20,7 @@ import numpy as np
 import yaml
 
 from runner._version import VERSION as __version__
+from runner.trace.portable import portable_argv, portable_scenario
 from runner.trace.record import Trace
 
 
@@ -38,7 +40,7 @@ def write_results(
     """Write the results folder `out_dir` (replacing an older one) and return it.
 
     `extras(folder)` may add files (video, figures), and entries to `run_info`, before the folder is
-    swapped in.
+    swapped in. The folder is portable: it names no absolute path (see runner.trace.portable).
     """
     out_dir = Path(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
@@ -46,11 +48,12 @@ def write_results(
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir()
     try:
+        scenario = portable_scenario(trace.scenario, staging)
         trace.write_csv(staging / "timeseries.csv")
-        trace.save_npz(staging / "trace.npz")
+        replace(trace, scenario=scenario).save_npz(staging / "trace.npz")
         _write_json(staging / "metrics.json", metrics)
         with open(staging / "scenario.resolved.yaml", "w", encoding="utf-8") as out:
-            yaml.safe_dump(trace.scenario, out, sort_keys=False)
+            yaml.safe_dump(scenario, out, sort_keys=False)
         if extras is not None:
             extras(staging)
         _write_json(staging / "run.json", run_info)  # last: extras may add to it (the video's timing)
@@ -87,5 +90,5 @@ def run_info(wall_time: float, simulated: float) -> dict:
             "runner": __version__,
         },
         "host": {"name": platform.node(), "platform": platform.platform(), "cpus": os.cpu_count()},
-        "argv": sys.argv,
+        "argv": portable_argv(sys.argv),
     }

@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import importlib.util
 import os
+from pathlib import Path
 
 import numpy as np
 
@@ -38,6 +39,13 @@ def silenced():
             os.close(fd)
 
 
+def _urdf(robot: dict) -> str:
+    """The robot's URDF file (a loaded results folder names its own copy in robots/), which must exist."""
+    if not Path(robot["urdf"]).is_file():
+        raise FileNotFoundError(f"{robot['urdf']}: no such file (the robot model of this trace)")
+    return robot["urdf"]
+
+
 class ReplayScene:
     """The robots of a scenario (its plain-dict form, as a Trace holds it) in a fresh World.
 
@@ -55,7 +63,7 @@ class ReplayScene:
             self.world.add_ground()  # after the plugin, which draws only what is loaded after it
             self._robots = [
                 self.world.add_robot(
-                    r["urdf"], Pose(0.0, 0.0, 0.0), r["left_wheel_joint"], r["right_wheel_joint"]
+                    _urdf(r), Pose(0.0, 0.0, 0.0), r["left_wheel_joint"], r["right_wheel_joint"]
                 )
                 for r in scenario["robots"]
             ]

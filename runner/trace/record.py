@@ -12,6 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from runner.errors import RunnerError
+from runner.trace.portable import located_scenario
+
 #: Columns recorded per robot and control tick. Units: m, rad, s, m/s, rad/s; J in m^2 + rad^2.
 #: NaN where a value does not exist (no gyro, no fix this tick, an estimator without covariance).
 COLUMNS = (
@@ -144,7 +147,8 @@ class Trace:
         """Read a trace.npz of this format version or an older one, its columns matched by name.
 
         Columns the file lacks are NaN; columns this runner does not know are dropped. A newer
-        version is refused (TraceFormatError) rather than misread.
+        version is refused (TraceFormatError) rather than misread. URDF names relative to the
+        file's folder (a portable results folder) come back resolved against it.
         """
         with np.load(path) as npz:
             meta = json.loads(str(npz["meta"]))
@@ -157,10 +161,11 @@ class Trace:
             robots = tuple(
                 RobotTrace(name, _by_name(npz[f"robot/{name}"], meta["columns"])) for name in meta["robots"]
             )
-        return cls(meta["scenario"], robots, tuple(meta["events"]), meta["failure"])
+        scenario = located_scenario(meta["scenario"], Path(path).parent)
+        return cls(scenario, robots, tuple(meta["events"]), meta["failure"])
 
 
-class TraceFormatError(ValueError):
+class TraceFormatError(RunnerError, ValueError):
     """A trace.npz this runner cannot read (written by a newer one)."""
 
 
