@@ -28,7 +28,7 @@ COLUMNS = (
     "v_cmd", "w_cmd",  # u1, u2 of eqs 9-10
     "wl_cmd", "wr_cmd",  # wheel speeds sent after the controller's wheel-speed limit, rad/s
     "cmd_dropped",  # 1 when the control link lost this tick's command
-    "wl_motor", "wr_motor",  # the motor targets in force (after link, lag, motor limits), rad/s
+    "wl_motor", "wr_motor",  # the targets the motors got (after link, lag, their speed limit), rad/s
     "enc_l", "enc_r",  # latest encoder counts
     "gyro",  # latest gyro reading, rad/s
     "fix_x", "fix_y", "fix_t",  # latest position fix delivered since the previous tick, and when it was taken
@@ -127,7 +127,9 @@ class Trace:
         return labels
 
     def save_npz(self, path: Path) -> None:
-        """trace.npz: format version, column names, scenario and every robot's array, losslessly."""
+        """trace.npz: format version, column names, scenario and every robot's array, losslessly.
+
+        The scenario is stored as given; a results folder stores its portable form (write_results)."""
         arrays = {f"robot/{r.name}": r.data for r in self.robots}
         meta = json.dumps(
             {
