@@ -1,7 +1,6 @@
 """A results folder names no absolute path of the machine and re-renders after being moved."""
 
 import shutil
-import subprocess
 import sys
 import zipfile
 from pathlib import Path
@@ -9,6 +8,7 @@ from pathlib import Path
 import yaml
 
 from runner.assets import BUNDLED_URDF
+from runner.cli import main
 from runner.trace.portable import portable_argv
 from runner.trace.record import Trace
 
@@ -29,9 +29,11 @@ video: {enabled: false}
 """
 
 
-def runner_cli(*args, cwd):
-    done = subprocess.run([sys.executable, "-m", "runner", *map(str, args)], cwd=cwd, capture_output=True)
-    assert done.returncode == 0, done.stderr.decode()
+def runner_cli(monkeypatch, *args):
+    """`runner ARGS` as typed in a shell with absolute paths (run.json records sys.argv)."""
+    argv = [str(Path(sys.executable).parent / "runner"), *map(str, args)]
+    monkeypatch.setattr(sys, "argv", argv)
+    assert main(argv[1:]) == 0
 
 
 def stored_bytes(folder: Path):
@@ -44,20 +46,20 @@ def stored_bytes(folder: Path):
             yield str(path), path.read_bytes()
 
 
-def test_a_moved_results_folder_renders_and_names_no_machine_path(tmp_path):
+def test_a_moved_results_folder_renders_and_names_no_machine_path(tmp_path, monkeypatch):
     source = tmp_path / "src"
     source.mkdir()
     (source / "s.yaml").write_text(SCENARIO, encoding="utf-8")
     (source / "points.csv").write_text("0, -3\n1, -3\n2, -2.5\n", encoding="utf-8")
     user_urdf = BUNDLED_URDF.read_text(encoding="utf-8").replace("0.85 0.45 0.10 1", "0.1 0.4 0.9 1")
     (source / "diffbot.urdf").write_text(user_urdf, encoding="utf-8")
-    runner_cli(source / "s.yaml", "--out", tmp_path / "out", "--jobs", "1", cwd=tmp_path)
+    runner_cli(monkeypatch, source / "s.yaml", "--out", tmp_path / "out", "--jobs", "1")
 
     moved = tmp_path / "elsewhere" / "port"
     shutil.copytree(tmp_path / "out" / "port", moved)
     shutil.rmtree(tmp_path / "out")
     source.rename(tmp_path / "gone")
-    runner_cli("render", moved, "--video-size", "64x48", "--fps", "2", cwd=tmp_path)
+    runner_cli(monkeypatch, "render", moved, "--video-size", "64x48", "--fps", "2")
 
     assert (moved / "port.mp4").stat().st_size > 0
     assert (moved / "robots" / "diffbot.urdf").read_bytes() == BUNDLED_URDF.read_bytes()
