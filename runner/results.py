@@ -20,6 +20,7 @@ import yaml
 
 from runner._version import VERSION as __version__
 from runner.trace.record import Trace
+from runner.trace.tum import write_tum
 
 
 def write_atomically(path: Path, write: Callable[[Path], None]) -> None:
@@ -48,6 +49,7 @@ def write_results(
     try:
         trace.write_csv(staging / "timeseries.csv")
         trace.save_npz(staging / "trace.npz")
+        write_tum(trace, staging / "tum")
         _write_json(staging / "metrics.json", metrics)
         with open(staging / "scenario.resolved.yaml", "w", encoding="utf-8") as out:
             yaml.safe_dump(trace.scenario, out, sort_keys=False)

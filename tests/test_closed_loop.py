@@ -64,7 +64,8 @@ def test_outputs_are_complete_and_leave_no_temporary_files(tmp_path):
     assert main([str(SCENARIOS / "sine.yaml"), "--out", str(tmp_path), "--no-video", "--no-figures"]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sine"]
     files = sorted(p.name for p in (tmp_path / "sine").iterdir())
-    assert files == ["metrics.json", "run.json", "scenario.resolved.yaml", "timeseries.csv", "trace.npz"]
+    expected = ["metrics.json", "run.json", "scenario.resolved.yaml", "timeseries.csv", "trace.npz", "tum"]
+    assert files == expected
     header = (tmp_path / "sine" / "timeseries.csv").read_text().splitlines()[0].split(",")
     required = [
         *("t", "robot", "x_ref", "y_ref", "theta_ref", "v_ref", "w_ref", "x", "y", "theta"),
