@@ -91,8 +91,15 @@ def set_value(source: YamlSource, loc: Loc, value, mark: Mark) -> None:
     source.marks[loc] = mark
 
 
-def apply_overrides(source: YamlSource, assignments: list[str]) -> None:
-    """Apply `--set key.path=value` assignments (values in YAML syntax) in order."""
+def _as_written(data, loc: Loc) -> Loc:
+    return loc
+
+
+def apply_overrides(source: YamlSource, assignments: list[str], address=_as_written) -> None:
+    """Apply `--set key.path=value` assignments (values in YAML syntax) in order.
+
+    `address(data, loc)` maps a key path to the one to set (the short form's robot has three names).
+    """
     for assignment in assignments:
         key, sep, text = assignment.partition("=")
         mark = Mark(f"--set {assignment}")
@@ -102,11 +109,14 @@ def apply_overrides(source: YamlSource, assignments: list[str]) -> None:
             loc, value = parse_dotted(key.strip()), yaml.safe_load(text)
         except (ValueError, yaml.YAMLError) as exc:
             raise ScenarioError([f"{mark}: {exc}"]) from None
-        set_value(source, loc, value, mark)
+        set_value(source, address(source.data, loc), value, mark)
 
 
-def expand_matrix(source: YamlSource) -> list[tuple[dict, YamlSource]]:
-    """One (variant, source) per combination of the `matrix:` values; [({}, source)] without a matrix."""
+def expand_matrix(source: YamlSource, address=_as_written) -> list[tuple[dict, YamlSource]]:
+    """One (variant, source) per combination of the `matrix:` values; [({}, source)] without a matrix.
+
+    `address` maps the matrix's key paths as in apply_overrides.
+    """
     data = source.data
     if not isinstance(data, dict) or "matrix" not in data:
         return [({}, source)]
@@ -132,7 +142,8 @@ def expand_matrix(source: YamlSource) -> list[tuple[dict, YamlSource]]:
         variant_source = YamlSource(source.path, _copy(base), dict(source.marks))
         variant = {}
         for (key, loc, values), index in zip(axes, combo, strict=True):
-            set_value(variant_source, loc, _copy(values[index]), source.mark(("matrix", key, index)))
+            mark = source.mark(("matrix", key, index))
+            set_value(variant_source, address(variant_source.data, loc), _copy(values[index]), mark)
             variant[key] = values[index]
         suffix = "__".join(f"{label}={_UNSAFE_NAME.sub('_', str(variant[key]))}"
                            for label, (key, _, _) in zip(labels, axes, strict=True))  # fmt: skip

@@ -28,6 +28,7 @@ from runner.errors import ScenarioError
 from runner.estimation.estimators import ESTIMATORS, TruthConfig
 from runner.scenario.compose import apply_overrides, expand_matrix, load_document
 from runner.scenario.disturbances import DISTURBANCE_KINDS
+from runner.scenario.placement import key_places, misplaced
 from runner.scenario.video_config import VideoConfig
 from runner.scenario.yamlsource import Loc, YamlSource, dotted
 
@@ -192,7 +193,10 @@ class Scenario(Strict):
         return self.model_copy(update={"robots": robots})
 
 
-_SHORT_FORM = ("robot", "path", "controller")
+#: The robot keys a one-robot file may write at the top level: all but those a scenario has itself
+#: (`name`, `criteria`: at the top level they are the scenario's, which covers its one robot).
+ROBOT_KEYS_AT_TOP = tuple(key for key in RobotSpec.model_fields if key not in Scenario.model_fields)
+_SHORT_FORM = ("robot", *ROBOT_KEYS_AT_TOP)
 _INTERNAL_KEYS = ("variant",)  # set by the loader, not written by users
 
 
@@ -204,9 +208,9 @@ def load_scenarios(path: str | Path, overrides: list[str] = ()) -> list[Scenario
     source = load_document(Path(path))
     if not isinstance(source.data, dict):
         raise ScenarioError([f"{source.mark(())}: (top level): must be a mapping of keys"])
-    apply_overrides(source, list(overrides))
+    apply_overrides(source, list(overrides), _robot_address)
     scenarios, problems = [], []
-    for variant, variant_source in expand_matrix(source):
+    for variant, variant_source in expand_matrix(source, _robot_address):
         scenario, found = _validate(variant_source, variant)
         scenarios.append(scenario)
         problems += [p for p in found if p not in problems]
@@ -264,27 +268,51 @@ def _resolve_files(node, source: YamlSource, to_user, loc: Loc) -> None:
 
 
 def _expand_short_form(data: dict):
-    """Rewrite `robot:`/`path:`/`controller:` at the top level into a one-robot `robots:` list.
+    """Rewrite `robot:` and the robot keys written at the top level into a one-robot `robots:` list.
 
-    Returns a copy of the data and a function mapping a key path of it back to the user's.
+    Returns a copy of the data and a function mapping a key path of it back to the user's. A key
+    written both at the top level and in `robot:` stays at the top level, where it is reported.
     """
     if not any(key in data for key in _SHORT_FORM) or "robots" in data:
-        # With `robots` too, validation reports the short-form keys as unknown next to it.
+        # With `robots` too, validation reports the short-form keys as misplaced next to it.
         return dict(data), lambda loc: loc
     robot = data.get("robot", {})
     robot = dict(robot) if isinstance(robot, dict) else robot
+    in_robot = set(robot) if isinstance(robot, dict) else set()
+    hoisted = [key for key in ROBOT_KEYS_AT_TOP if key in data and key not in in_robot]
     if isinstance(robot, dict):
-        robot.update({key: data[key] for key in ("path", "controller") if key in data})
-    rest = {key: value for key, value in data.items() if key not in _SHORT_FORM}
+        robot.update({key: data[key] for key in hoisted})
+    rest = {key: value for key, value in data.items() if key != "robot" and key not in hoisted}
 
-    def to_user(loc: Loc) -> Loc:
+    def to_user(loc: Loc) -> Loc:  # a key given nowhere (a missing `path`) is named in `robot:` if any
         if loc[:2] != ("robots", 0):
             return loc
-        if loc[2:3] in (("path",), ("controller",)):
-            return loc[2:]
-        return ("robot",) + loc[2:]
+        key = loc[2] if len(loc) > 2 else None
+        at_top = key in hoisted or (key in ROBOT_KEYS_AT_TOP and key not in in_robot and "robot" not in data)
+        return loc[2:] if at_top else ("robot",) + loc[2:]
 
     return {**rest, "robots": [robot]}, to_user
+
+
+def _robot_address(data: dict, loc: Loc) -> Loc:
+    """In a file without `robots:`, `robots[0].X`, `robot.X` and a top-level robot key X all address
+    its one robot: the key path is where X is written already (the top level or `robot:`)."""
+    if "robots" in data:
+        return loc
+    if loc[:2] == ("robots", 0):
+        inner = loc[2:]
+    elif loc[:1] == ("robot",):
+        inner = loc[1:]
+    elif loc[:1] and loc[0] in ROBOT_KEYS_AT_TOP:
+        inner = loc
+    else:
+        return loc
+    robot = data.get("robot")
+    if inner[:1] and isinstance(robot, dict) and inner[0] in robot:
+        return ("robot",) + inner
+    if inner[:1] and inner[0] in ROBOT_KEYS_AT_TOP and (inner[0] in data or loc == inner):
+        return inner
+    return ("robot",) + inner
 
 
 def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
@@ -301,7 +329,8 @@ def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
             allowed = sorted({*allowed, *_SHORT_FORM} - {"robots"})
         allowed = [k for k in allowed if k not in _INTERNAL_KEYS]
         close = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
-        what = "unknown key" + (
+        what = misplaced(_key_places(), data, mapping, loc[-1], to_user(("robots", 0)) != ("robots", 0))
+        what = what or "unknown key" + (
             f"; did you mean {close[0]!r}?" if close else f" (allowed: {', '.join(allowed)})"
         )
     elif kind == "string_pattern_mismatch" and ctx.get("pattern") == _NAME:
@@ -364,6 +393,11 @@ def _data_loc(data, loc: tuple, keep_last: bool) -> Loc:
 def json_schema() -> dict:
     """The scenario's JSON Schema (as `runner schema` prints it), for editors and for key suggestions."""
     return Scenario.model_json_schema()
+
+
+@functools.cache
+def _key_places() -> dict:
+    return key_places(json_schema())
 
 
 def _allowed_keys(data, loc: Loc) -> list[str]:
