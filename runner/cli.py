@@ -5,7 +5,7 @@
     runner check PATH... [options]   ... and compare their metrics with those baselines
     runner render DIR...             re-render the video of results folders from their trace
     runner lint PATH...              validate without running
-    runner schema                    print the scenario JSON Schema
+    runner schema                    print the JSON Schema of scenario files, for editors
 
 A PATH is a scenario file, a directory (searched recursively for *.yaml, skipping files whose
 name starts with "_", which are bases for `extends`) or a glob. Exit codes: 0 all passed, 1 a run
@@ -26,7 +26,8 @@ import yaml
 from runner.analysis.baselines import compare, write_baseline
 from runner.errors import ScenarioError
 from runner.progress import bar
-from runner.scenario.schema import json_schema, load_scenarios
+from runner.scenario.schema import load_scenarios
+from runner.scenario.user_schema import user_schema
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
 COMMANDS = ("run", "bless", "check", "render", "lint", "schema")
@@ -69,7 +70,7 @@ def _parser() -> argparse.ArgumentParser:
     lint = commands.add_parser("lint", help="validate scenario files without running them")
     lint.add_argument("paths", nargs="+", metavar="PATH")
     lint.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
-    commands.add_parser("schema", help="print the JSON Schema of scenario files")
+    commands.add_parser("schema", help="print the JSON Schema of scenario files as written, for editors")
     return parser
 
 
@@ -122,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         argv.insert(0, "run")
     args = _parser().parse_args(argv)
     if args.command == "schema":
-        print(json.dumps(json_schema(), indent=2))
+        print(json.dumps(user_schema(), indent=2))
         return EXIT_OK
     if args.command == "render":
         return _render(args)

@@ -1,0 +1,129 @@
+"""The schema `runner schema` prints describes the files users write: every shipped scenario and README
+example validates against it (with `jsonschema`), and typical mistakes are flagged by it as by the loader."""
+
+import json
+import os
+import re
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+
+from runner.cli import main
+from runner.errors import ScenarioError
+from runner.scenario.schema import ROBOT_KEYS_AT_TOP, load_scenario
+from runner.scenario.user_schema import user_schema
+
+REPO = Path(__file__).resolve().parent.parent
+SHIPPED = sorted((REPO / "scenarios").rglob("*.yaml"))  # bases (_*.yaml) too: partial files validate
+VALIDATOR = jsonschema.Draft7Validator(user_schema())
+
+
+def problems(data) -> list[str]:
+    return [f"{error.json_path}: {error.message}" for error in VALIDATOR.iter_errors(data)]
+
+
+def readme_yaml_examples() -> list[str]:
+    """The README's indented code blocks whose first line (past comments) is a YAML key."""
+    blocks, block, blank = [], None, True
+    for line in (REPO / "README.md").read_text(encoding="utf-8").splitlines():
+        if line.startswith("    ") and (blank or block is not None):
+            block = (block or []) + [line]
+        elif block is not None and not line.strip():
+            block.append(line)
+        else:
+            if block:
+                blocks.append(block)
+            block = None
+        blank = not line.strip()
+    if block:
+        blocks.append(block)
+    texts = ["\n".join(line[4:] for line in lines) for lines in blocks]
+    first = [
+        next((ln for ln in t.splitlines() if ln.strip() and not ln.lstrip().startswith("#")), "")
+        for t in texts
+    ]
+    return [t for t, head in zip(texts, first, strict=True) if re.match(r"^\s*[A-Za-z_]+:(\s|$)", head)]
+
+
+def test_the_schema_is_a_valid_draft_7_schema_without_absolute_paths():
+    schema = user_schema()
+    jsonschema.Draft7Validator.check_schema(schema)
+    strings = re.findall(r'"((?:[^"\\]|\\.)*)"', json.dumps(schema))
+    assert not [s for s in strings if os.path.isabs(s) or str(REPO) in s]
+    assert {"robot", "robots", "extends", "matrix", "seeds", *ROBOT_KEYS_AT_TOP} <= set(schema["properties"])
+
+
+def test_runner_schema_prints_it(capsys):
+    assert main(["schema"]) == 0
+    assert json.loads(capsys.readouterr().out) == user_schema()
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(REPO / "scenarios")))
+def test_every_shipped_scenario_validates(path):
+    assert problems(yaml.safe_load(path.read_text(encoding="utf-8"))) == []
+
+
+def test_every_readme_example_validates():
+    examples = readme_yaml_examples()
+    assert len(examples) >= 7  # one robot, many robots, speed profile, sensors, disturbances, ...
+    for text in examples:
+        assert problems(yaml.safe_load(text)) == [], text
+
+
+VALID = """
+duration: 5
+robot:
+  color: blue
+  initial_pose: {x: 1.0, y: 0.0, theta: 1.5}
+  sensors: {gyro: {noise: 0.01}}
+path: {type: circle, radius: 1.0, period: 20}
+estimator: odometry
+speed_profile: {type: ramp, accel: 0.2}
+video: {size: 320x240}
+disturbances:
+  - {type: push, at: 2, impulse: [1, 0, 0]}
+"""
+
+
+def test_the_valid_file_passes_both(write_yaml):
+    assert problems(yaml.safe_load(VALID)) == []
+    load_scenario(write_yaml(VALID))
+
+
+MISTAKES = [
+    ("duration: 5", "duraton: 5", "'duraton' was unexpected"),  # an unknown key at the top
+    ("color: blue", "colour: blue", "'colour' was unexpected"),  # ... in the robot
+    ("radius: 1.0", "raduis: 1.0", "$.path"),  # ... in a path
+    ("duration: 5", "duration: long", "'long' is not of type 'number'"),  # a wrong type
+    ("theta: 1.5", "theta: north", "'north' is not of type 'number'"),
+    ("color: blue", "color: chartreuse", "$.robot.color"),  # not a colour
+    ("type: circle", "type: spiral", "$.path"),  # no such path
+    ("type: push", "type: shove", "$.disturbances[0]"),  # no such disturbance
+    ("impulse: [1, 0, 0]", "impulse: [1, 0]", "$.disturbances[0]"),  # a vector of the wrong length
+    ("noise: 0.01", "noise: -1", "$.robot.sensors.gyro"),  # out of range
+    ("estimator: odometry", "estimator: kalman", "$.estimator"),
+    ("video: {size: 320x240}", "video: {size: big}", "$.video.size"),
+    ("duration: 5", "duration: 5\nrobots: [{path: {type: line}}]", "should not be valid"),  # both forms
+]
+
+
+@pytest.mark.parametrize("valid, wrong, flagged", MISTAKES, ids=[wrong for _, wrong, _ in MISTAKES])
+def test_typical_mistakes_are_flagged_by_the_schema_and_by_the_loader(write_yaml, valid, wrong, flagged):
+    text = VALID.replace(valid, wrong, 1)
+    assert text != VALID
+    found = problems(yaml.safe_load(text))
+    assert any(flagged in p for p in found), found
+    with pytest.raises(ScenarioError):
+        load_scenario(write_yaml(text))
+
+
+def test_a_base_and_its_child_may_each_be_partial():
+    assert (
+        problems({"path": {"radius": 2.0}, "controller": {"mu": 0.1}, "robot": {"initial_pose": {"x": 1}}})
+        == []
+    )
+    assert problems({"estimator": {"estimate_gyro_bias": True}, "sensors": {"gyro": {"bias": 0.01}}}) == []
+    assert problems({"robots": [{"initial_pose": {"x": 1}}]}) != []  # a list item is whole: it needs a path
+    assert problems({"path": {"type": "circle", "speed": 1.0, "amplitude": 1.0}}) != []  # not a circle's key
