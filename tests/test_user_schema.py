@@ -16,7 +16,8 @@ from runner.scenario.schema import ROBOT_KEYS_AT_TOP, load_scenario
 from runner.scenario.user_schema import user_schema
 
 REPO = Path(__file__).resolve().parent.parent
-SHIPPED = sorted((REPO / "scenarios").rglob("*.yaml"))  # bases (_*.yaml) too: partial files validate
+# Bases (_*.yaml) too, partial as they may be; and the suite's own grid of 50 robots.
+SHIPPED = sorted((REPO / "scenarios").rglob("*.yaml")) + [REPO / "tests" / "scenarios" / "grid50.yaml"]
 VALIDATOR = jsonschema.Draft7Validator(user_schema())
 
 
@@ -60,7 +61,7 @@ def test_runner_schema_prints_it(capsys):
     assert json.loads(capsys.readouterr().out) == user_schema()
 
 
-@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(REPO / "scenarios")))
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(REPO)))
 def test_every_shipped_scenario_validates(path):
     assert problems(yaml.safe_load(path.read_text(encoding="utf-8"))) == []
 

@@ -70,6 +70,13 @@ class Agent:
         self.record = np.full((ticks, len(COLUMNS)), np.nan)
         self.tick_count = 0
 
+    def sensing_period(self) -> int:
+        """Physics steps between the steps at which sense() or tick() may have work: the greatest common
+        divisor of the sample and control periods; 1 with position fixes (they arrive at any step)."""
+        if self.fix is not None:
+            return 1
+        return math.gcd(self.steps_per_tick, self.encoder_steps, self.gyro_steps)
+
     def sense(self, step: int, t: float) -> None:
         """Sample the sensors due at this physics step; their readings wait for the next tick."""
         if step % self.encoder_steps == 0:

@@ -37,6 +37,9 @@ def run(scenario: Scenario, progress: Callable[[float], None] | None = None) -> 
             ticks = math.ceil(physics_steps / scenario.steps_per_tick(spec))
             agents.append(Agent(spec, scenario, body, ticks))
         schedule = Schedule(scenario.disturbances, agents, world, events)
+        # Between the steps that are a multiple of its period an agent has nothing to sense or
+        # control: skipping sense() there saves a call per robot and physics step.
+        plan = [(agent, agent.sensing_period()) for agent in agents]
         try:
             second = round(scenario.physics_hz)
             for step in range(physics_steps):
@@ -44,12 +47,13 @@ def run(scenario: Scenario, progress: Callable[[float], None] | None = None) -> 
                 if progress is not None and step % second == 0:
                     progress(t)
                 schedule.before_step(step, t)
-                for agent in agents:
-                    agent.sense(step, t)
-                    if step % agent.steps_per_tick == 0:
-                        agent.tick(step, t, schedule, scenario.guards)
-                    else:
-                        agent.actuator.step(step)
+                for agent, period in plan:
+                    if step % period == 0:
+                        agent.sense(step, t)
+                        if step % agent.steps_per_tick == 0:
+                            agent.tick(step, t, schedule, scenario.guards)
+                            continue
+                    agent.actuator.step(step)
                 world.step()
         except Diverged as exc:
             failure = str(exc)
