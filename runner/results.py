@@ -22,6 +22,7 @@ import yaml
 from runner._version import VERSION as __version__
 from runner.trace.portable import portable_argv, portable_scenario
 from runner.trace.record import Trace
+from runner.trace.tum import write_tum
 
 
 def write_atomically(path: Path, write: Callable[[Path], None]) -> None:
@@ -51,6 +52,7 @@ def write_results(
         scenario = portable_scenario(trace.scenario, staging)
         trace.write_csv(staging / "timeseries.csv")
         replace(trace, scenario=scenario).save_npz(staging / "trace.npz")
+        write_tum(trace, staging / "tum")
         _write_json(staging / "metrics.json", metrics)
         with open(staging / "scenario.resolved.yaml", "w", encoding="utf-8") as out:
             yaml.safe_dump(scenario, out, sort_keys=False)

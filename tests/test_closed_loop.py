@@ -65,7 +65,7 @@ def test_outputs_are_complete_and_leave_no_temporary_files(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sine"]
     files = sorted(p.name for p in (tmp_path / "sine").iterdir())
     assert files == [
-        *("metrics.json", "robots", "run.json", "scenario.resolved.yaml", "timeseries.csv", "trace.npz")
+        *("metrics.json", "robots", "run.json", "scenario.resolved.yaml", "timeseries.csv", "trace.npz", "tum")
     ]
     assert [p.name for p in (tmp_path / "sine" / "robots").iterdir()] == ["diffbot.urdf"]
     header = (tmp_path / "sine" / "timeseries.csv").read_text().splitlines()[0].split(",")
