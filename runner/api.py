@@ -9,7 +9,7 @@ from pathlib import Path
 
 from runner.analysis.metrics import compute_metrics
 from runner.render.video import render_video
-from runner.results import run_info, write_results
+from runner.results import run_info, simulated_time, write_results
 from runner.scenario.schema import Scenario, load_scenario
 from runner.sim import engine
 from runner.trace.record import Trace
@@ -35,7 +35,7 @@ class Result:
         With the scenario's `video.enabled` it holds `<name>.mp4`, with `figures` the figures; `video_jobs`
         overrides the video's render processes, `video_progress(done, total)` hears its frames.
         """
-        info = run_info(self.wall_time, self.scenario.duration)
+        info = run_info(self.wall_time, simulated_time(self.trace, self.scenario.duration))
         config = self.scenario.video
         if video_jobs is not None:
             config = config.model_copy(update={"jobs": video_jobs})

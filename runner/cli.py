@@ -9,7 +9,8 @@
 
 A PATH is a scenario file, a directory (searched recursively for *.yaml, skipping files whose
 name starts with "_", which are bases for `extends`) or a glob. Exit codes: 0 all passed, 1 a run
-failed, a criterion did not hold or a metric regressed, 2 invalid input or usage, 130 interrupted.
+failed, a criterion did not hold or a metric regressed, 2 invalid input or usage (nothing to run
+included), 130 stopped by SIGINT (Ctrl-C), 143 stopped by SIGTERM.
 """
 
 from __future__ import annotations
@@ -23,12 +24,11 @@ from pathlib import Path
 
 import yaml
 
-from runner.analysis.baselines import compare, write_baseline
 from runner.errors import ScenarioError
 from runner.progress import bar
 from runner.scenario.schema import json_schema, load_scenarios
 
-EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
 COMMANDS = ("run", "bless", "check", "render", "lint", "schema")
 
 
@@ -50,10 +50,13 @@ def _parser() -> argparse.ArgumentParser:
             help="override a scenario value, e.g. --set robots[0].controller.mu=0.1 (repeatable)",
         )  # fmt: skip
         cmd.add_argument(
-            "--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: one per core)"
+            "--jobs",
+            type=_positive,
+            default=os.cpu_count() or 1,
+            help="worker processes (default: one per core)",
         )
         cmd.add_argument(
-            "--seeds", type=int, default=None, help="seeds per variant (default: the scenario's)"
+            "--seeds", type=_positive, default=None, help="seeds per variant (default: the scenario's)"
         )
         _video_options(cmd)
         cmd.add_argument("--junit", type=Path, help="write a JUnit XML report")
@@ -71,6 +74,16 @@ def _parser() -> argparse.ArgumentParser:
     lint.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     commands.add_parser("schema", help="print the JSON Schema of scenario files")
     return parser
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1 (got {text!r})")
+    return value
 
 
 def _video_options(cmd: argparse.ArgumentParser, switch: bool = True) -> None:
@@ -101,19 +114,32 @@ def _video_overrides(args) -> list[str]:
     ]
 
 
-def scenario_files(paths: list[str]) -> list[Path]:
-    """Expand files, directories (recursively: *.yaml not starting with "_") and globs, each once."""
+def scenario_files(paths: list[str], skip: Path | None = None) -> list[Path]:
+    """Expand files, directories (recursively: *.yaml not starting with "_") and globs, each once.
+
+    Searching a directory passes over the folder `skip` (the results root) and over results folders'
+    `scenario.resolved.yaml`: results are never read back as scenarios.
+    """
+    skipped = None if skip is None else skip.resolve()
     found: list[Path] = []
     for text in paths:
         path = Path(text)
         if path.is_dir():
-            candidates = sorted(p for p in path.rglob("*.yaml") if not p.name.startswith("_"))
+            candidates = sorted(
+                p for p in path.rglob("*.yaml") if not p.name.startswith("_") and not _is_results(p, skipped)
+            )
         elif glob.has_magic(text):
             candidates = sorted(Path(p) for p in glob.glob(text, recursive=True))
         else:
             candidates = [path]
         found += [p for p in candidates if p not in found]
     return found
+
+
+def _is_results(path: Path, results_root: Path | None) -> bool:
+    if path.name == "scenario.resolved.yaml":
+        return True
+    return results_root is not None and path.resolve().is_relative_to(results_root)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -129,66 +155,80 @@ def main(argv: list[str] | None = None) -> int:
     overrides = list(args.overrides)
     if args.command != "lint":
         overrides += _video_overrides(args) + (["figures=false"] if args.no_figures else [])
-    scenarios, status = [], EXIT_OK
-    for path in scenario_files(args.paths):
+    loaded, status = [], EXIT_OK
+    files = scenario_files(args.paths, None if args.command == "lint" else args.out)
+    for path in files:
         try:
             variants = load_scenarios(path, overrides)
         except ScenarioError as exc:
             print(exc, file=sys.stderr)
             status = EXIT_INVALID
             continue
-        scenarios += variants
+        loaded += [(path, variant) for variant in variants]
         if args.command == "lint":
             print(f"{path}: ok" + (f" ({len(variants)} variants)" if len(variants) > 1 else ""))
-    if args.command == "lint" or not scenarios:
+    if args.command == "lint" or status != EXIT_OK:
         return status
-    try:
-        return max(status, _batch(args, scenarios))
-    except KeyboardInterrupt:
-        print(
-            "interrupted: the results already written are complete; the others were not started",
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-
-
-def _batch(args, scenarios) -> int:
-    # The simulator, renderer and reports load here, not at start-up: `--help` and `lint` stay fast.
-    from runner.batch.jobs import comparison_figures, jobs_for, judge, run_jobs
-    from runner.report.formats import junit, markdown, rows, table, write_report
-
-    jobs = jobs_for(scenarios, args.seeds, args.out)
-    results = run_jobs(jobs, args.jobs, on_done=lambda r: print(_job_line(r), flush=True))
-    outcomes = judge(scenarios, results)
-    for folder in sorted({p.parent for p in comparison_figures(outcomes, args.out)}):
-        print(f"comparison figures -> {folder}/")
-    comparisons, problems = {}, []
-    for outcome in outcomes:
-        baseline = getattr(args, "baselines", None) and args.baselines / f"{outcome.name}.json"
-        if args.command == "bless" and outcome.summary is not None:
-            write_baseline(baseline, outcome.name, len(outcome.results), outcome.summary)
-            print(f"blessed {baseline}")
-        elif args.command == "check" and outcome.summary is not None:
-            if baseline.is_file():
-                content = json.loads(baseline.read_text(encoding="utf-8"))
-                comparisons[outcome.name] = compare(content, outcome.summary, outcome.scenario.tolerances)
-            else:
-                problems.append(f"{outcome.name}: no baseline {baseline} (make one with: runner bless)")
-    report = rows(outcomes, comparisons)
-    print(table(report))
-    for problem in problems:
-        print(problem, file=sys.stderr)
-    for row in report:
-        row["missing_baseline"] = any(p.startswith(f"{row['scenario']}: ") for p in problems)
-    if args.junit:
-        write_report(args.junit, junit(report))
-    if args.json:
-        write_report(args.json, json.dumps({"rows": report, "problems": problems}, indent=2) + "\n")
-    if args.markdown:
-        write_report(args.markdown, markdown(report))
-    if any(o.invalid for o in outcomes):
+    if not loaded:
+        print(f"nothing to run: no scenario files in {' '.join(args.paths)}", file=sys.stderr)
         return EXIT_INVALID
-    return EXIT_FAILED if problems or any(r["status"] != "passed" for r in report) else EXIT_OK
+    return _batch(args, loaded)
+
+
+def _batch(args, loaded) -> int:
+    """Check the batch as a whole, run it, judge it, write the reports; the exit code."""
+    # The simulator, renderer and reports load here, not at start-up: `--help` and `lint` stay fast.
+    from runner.batch.plan import name_problems, writable_problems
+
+    reports = [p for p in (args.junit, args.json, args.markdown) if p]
+    baselines_dir = getattr(args, "baselines", None)
+    probes = reports + ([baselines_dir / "x.json"] if args.command == "bless" else [])
+    problems = name_problems(loaded, args.seeds) + writable_problems(args.out, probes)
+    if problems:
+        print("\n".join(problems), file=sys.stderr)
+        return EXIT_INVALID
+
+    from runner.analysis.baselines import load_baseline, write_baseline
+    from runner.analysis.verdict import decide
+    from runner.batch.jobs import comparison_figures, jobs_for, run_jobs, variants
+    from runner.batch.signals import stop_request
+    from runner.report.formats import json_report, junit, markdown, table, write_report
+    from runner.results import remove_stale_staging
+
+    stale = remove_stale_staging(args.out)
+    if stale:
+        print(
+            f"removed {len(stale)} stale staging leftover(s) of stopped runs in {args.out}/: "
+            + ", ".join(stale)
+        )
+    scenarios = [scenario for _, scenario in loaded]
+    with stop_request() as stop:
+        results = run_jobs(
+            jobs_for(scenarios, args.seeds, args.out),
+            args.jobs,
+            stop,
+            lambda r: print(_job_line(r), flush=True),
+        )
+        if stop.signum is None:
+            for folder in sorted({p.parent for p in comparison_figures(scenarios, results, args.out)}):
+                print(f"comparison figures -> {folder}/")
+        baselines = None
+        if args.command == "check":
+            baselines = {s.name: load_baseline(baselines_dir / f"{s.name}.json") for s in scenarios}
+        verdict = decide(variants(scenarios, results, args.seeds), args.command, baselines, stop.signum)
+        for name, seeds, summary in verdict.bless:
+            write_baseline(baselines_dir / f"{name}.json", name, seeds, summary)
+            print(f"blessed {baselines_dir / f'{name}.json'}")
+        print(table(verdict.rows))
+        if verdict.message:
+            print(verdict.message, file=sys.stderr)
+        if args.junit:
+            write_report(args.junit, junit(verdict.rows))
+        if args.json:
+            write_report(args.json, json_report(verdict.rows, verdict.message, verdict.exit_code))
+        if args.markdown:
+            write_report(args.markdown, markdown(verdict.rows, verdict.message))
+    return verdict.exit_code
 
 
 def _render(args) -> int:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import re
 import shutil
 import sys
 from collections.abc import Callable
@@ -20,6 +21,34 @@ import yaml
 
 from runner._version import VERSION as __version__
 from runner.trace.record import Trace
+
+#: A staging leftover beside a results folder or file: `.NAME.partial-PID` or `.NAME.old-PID`.
+_STAGING = re.compile(r"^\..+\.(?:partial|old)-(?P<pid>[0-9]+)$")
+
+
+def remove_stale_staging(out_root: Path) -> list[str]:
+    """Remove the staging leftovers in `out_root` whose writing process is gone; returns their names."""
+    removed = []
+    for entry in sorted(Path(out_root).iterdir()) if Path(out_root).is_dir() else ():
+        match = _STAGING.match(entry.name)
+        if match is None or _alive(int(match["pid"])):
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            entry.unlink(missing_ok=True)
+        removed.append(entry.name)
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def write_atomically(path: Path, write: Callable[[Path], None]) -> None:
@@ -74,8 +103,19 @@ def _write_json(path: Path, content: dict) -> None:
         out.write("\n")
 
 
+def simulated_time(trace: Trace, duration: float) -> float:
+    """Simulated time of a run, s: `duration`, or up to the last recorded tick after a divergence."""
+    if trace.failure is None:
+        return duration
+    ends = [float(robot["t"][-1]) for robot in trace.robots if len(robot.data)]
+    return max(ends, default=0.0)
+
+
 def run_info(wall_time: float, simulated: float) -> dict:
-    """run.json: what varies between identical runs (time, machine, versions), kept out of metrics.json."""
+    """run.json: what varies between identical runs (time, machine, versions), kept out of metrics.json.
+
+    `simulated` is the simulated time actually run, s (see `simulated_time`).
+    """
     return {
         "wall_time_s": wall_time,
         "simulated_time_s": simulated,

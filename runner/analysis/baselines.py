@@ -45,15 +45,101 @@ def _stats(values: list) -> dict | None:
     return {"median": float(np.median(values)), "p90": float(np.percentile(values, 90))}
 
 
-def write_baseline(path: Path, name: str, seeds: int, summary: dict) -> None:
-    """Write baselines/<name>.json (atomically)."""
-    content = {"version": BASELINE_VERSION, "scenario": name, "seeds": seeds, **summary}
+def write_baseline(path: Path, name: str, seeds: list[int], summary: dict) -> None:
+    """Write baselines/<name>.json (atomically): the summary over `seeds`."""
+    content = {
+        "version": BASELINE_VERSION,
+        "scenario": name,
+        "seeds": len(seeds),
+        "seed_list": seeds,
+        **summary,
+    }
     path.parent.mkdir(parents=True, exist_ok=True)
 
     def write(tmp: Path) -> None:
         tmp.write_text(json.dumps(content, indent=2, sort_keys=True) + "\n", encoding="utf-8")
 
     write_atomically(path, write)
+
+
+@dataclass(frozen=True)
+class Baseline:
+    """A baseline file as found: its content, or why it cannot be used (missing, or a problem)."""
+
+    path: str
+    content: dict | None = None
+    missing: bool = False
+    problem: str | None = None
+
+    def seed_problem(self, seeds: list[int]) -> str | None:
+        """Why this baseline was not made over `seeds` (None: it was, as far as it records)."""
+        made = self.content.get("seed_list")
+        if made == seeds or (made is None and self.content["seeds"] == len(seeds)):
+            return None
+        had = f"seeds {made}" if made is not None else f"{self.content['seeds']} seeds"
+        return f"baseline {self.path} was made over {had}, this run has seeds {seeds}: runner bless again"
+
+
+def load_baseline(path: Path) -> Baseline:
+    """Read and check a baseline file; never raises for its content."""
+    if not path.exists():
+        return Baseline(str(path), missing=True)
+    try:
+        content = json.loads(path.read_text(encoding="utf-8"), parse_constant=_no_constant)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        return Baseline(str(path), problem=f"baseline {path} is unreadable: {exc}")
+    problem = _shape_problem(content)
+    if problem is None and _all_null(content):
+        problem = "holds no values (every statistic is null): bless it from a run that finished"
+    return Baseline(str(path), content, problem=None if problem is None else f"baseline {path} {problem}")
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def _shape_problem(content) -> str | None:
+    """What is wrong with the shape of a baseline file's content (None: nothing)."""
+    if not isinstance(content, dict):
+        return "is not a JSON object"
+    if content.get("version") != BASELINE_VERSION:
+        return f"has version {content.get('version')!r}, expected {BASELINE_VERSION}"
+    seeds = content.get("seeds")
+    if not isinstance(seeds, int) or isinstance(seeds, bool) or seeds < 1:
+        return f"has seeds {seeds!r}, expected a count >= 1"
+    seed_list = content.get("seed_list", [0] * seeds)
+    if (
+        not isinstance(seed_list, list)
+        or len(seed_list) != seeds
+        or not all(isinstance(s, int) for s in seed_list)
+    ):
+        return f"has seed_list {seed_list!r}, expected {seeds} seeds"
+    robots, scenario = content.get("robots"), content.get("scenario")
+    if not isinstance(robots, dict) or not robots or not all(isinstance(m, dict) for m in robots.values()):
+        return "has no robots mapping of metrics"
+    if not isinstance(scenario, dict) or "min_robot_distance" not in scenario:
+        return "has no scenario.min_robot_distance"
+    for where, metric, stats in _entries(content):
+        if metric not in METRICS:
+            return f"names an unknown metric {where}{metric}"
+        if stats is not None and not (
+            isinstance(stats, dict)
+            and all(isinstance(stats.get(k), (int, float)) and not isinstance(stats.get(k), bool)
+                    for k in ("median", "p90"))
+        ):  # fmt: skip
+            return f"has {where}{metric} = {stats!r}, expected null or {{median, p90}} numbers"
+    return None
+
+
+def _entries(content: dict):
+    yield "", "min_robot_distance", content["scenario"]["min_robot_distance"]
+    for robot, metrics in content["robots"].items():
+        for metric, stats in metrics.items():
+            yield f"{robot}.", metric, stats
+
+
+def _all_null(content: dict) -> bool:
+    return all(stats is None for _, _, stats in _entries(content))
 
 
 @dataclass(frozen=True)

@@ -1,27 +1,29 @@
-"""Running many scenarios: worker processes, seeds, criteria, and a verdict per scenario variant.
+"""Running many scenarios: jobs (one variant, one seed), where they run, and what the verdict needs.
 
-Each job (one variant, one seed) runs in its own process with its own PyBullet client and writes its
-own results folder, so results do not depend on the number of jobs. A job that crashes or diverges
-is a failed job with its reason; the others carry on. Ctrl-C cancels what has not started and
-keeps every folder already written.
+Each job runs in its own process with its own PyBullet client and writes its own results folder,
+so results do not depend on the number of jobs. A job that crashes, diverges or whose worker dies
+is a failed job with its reason; the others carry on. A stop request (SIGINT, SIGTERM) leaves the
+jobs not finished undone and every folder already written intact.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import multiprocessing
+import signal
 import time
 import traceback
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-from runner.analysis.baselines import summarise
-from runner.analysis.criteria import Verdict, evaluate
+from runner.analysis.verdict import SeedRun, Variant
 from runner.api import run
+from runner.batch.plan import folder_names
+from runner.batch.pool import run_pool
+from runner.batch.signals import StopRequest
 from runner.errors import RobotModelError
 from runner.progress import bar
+from runner.results import remove_stale_staging
 from runner.scenario.schema import Scenario
 
 
@@ -37,60 +39,23 @@ class Job:
 
 @dataclass
 class JobResult:
-    """What one job gave: metrics (None if it crashed), the failure if any, wall time (s), folder."""
+    """What one job gave: how it ended, metrics (None unless finished), the failure, wall time (s), folder."""
 
     job_name: str
     group: str
     seed: int
+    kind: str  # "finished", "crashed", "invalid" or "died" (see SeedRun)
     metrics: dict | None
     failure: str | None
-    invalid: bool
     wall_time: float
     out_dir: str | None
-
-
-@dataclass
-class Outcome:
-    """The verdict on one scenario variant over its seeds."""
-
-    name: str
-    scenario: Scenario
-    results: list[JobResult]
-    summary: dict | None = None
-    verdicts: list[Verdict] = field(default_factory=list)
-
-    @property
-    def failures(self) -> list[tuple[str | None, str]]:
-        """Why it failed, as (robot or None for all, reason): crashes and divergences, then criteria."""
-        reasons = [(None, f"seed {r.seed}: {r.failure}") for r in self.results if r.failure]
-        return reasons + [(v.robot, f"criterion failed: {v.line()}") for v in self.verdicts if not v.passed]
-
-    @property
-    def invalid(self) -> bool:
-        return any(r.invalid for r in self.results)
-
-    @property
-    def median_metrics(self) -> dict | None:
-        """metrics.json-shaped medians over the seeds (the metrics themselves with one seed)."""
-        if self.summary is None:
-            return None
-        first = next(r.metrics for r in self.results if r.metrics)
-        robots = {
-            robot: {m: (None if s is None else s["median"]) for m, s in stats.items()}
-            for robot, stats in self.summary["robots"].items()
-        }
-        distance = self.summary["scenario"]["min_robot_distance"]
-        median_distance = None if distance is None else distance["median"]
-        return {"units": first["units"], "robots": robots, "min_robot_distance": median_distance}
 
 
 def jobs_for(scenarios: list[Scenario], seeds: int | None, out_root: Path | None) -> list[Job]:
     """Every (variant, seed) job: `seeds` (or each scenario's own `seeds`) seeds from its seed on."""
     jobs = []
     for scenario in scenarios:
-        count = seeds or scenario.seeds
-        for i in range(count):
-            name = scenario.name if count == 1 else f"{scenario.name}__seed={scenario.seed + i}"
+        for i, name in enumerate(folder_names(scenario, seeds)):
             seeded = scenario.model_copy(update={"seed": scenario.seed + i, "name": name})
             jobs.append(Job(seeded, scenario.name, out_root))
     return jobs
@@ -110,27 +75,25 @@ def run_job(job: Job) -> JobResult:
             with bar(frames, f"{scenario.name} video", "frame") as shown:
                 on_frame = (lambda done, total: shown(done)) if shown else None
                 out = result.write(job.out_root, on_frame, None if job.show_progress else 1)
-        failure = result.trace.failure
-        metrics, invalid = result.metrics, False
+        kind, metrics, failure = "finished", result.metrics, result.trace.failure
     except RobotModelError as exc:
-        metrics, failure, out, invalid = None, str(exc), None, True
+        kind, metrics, failure, out = "invalid", None, str(exc), None
     except Exception as exc:  # a crash in one scenario must not take the batch down
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f" ({Path(last.filename).name}:{last.lineno})"
-        metrics, failure, out, invalid = None, f"crashed: {type(exc).__name__}: {exc}{where}", None, False
+        kind, metrics, failure, out = "crashed", None, f"crashed: {type(exc).__name__}: {exc}{where}", None
     return JobResult(
-        scenario.name, job.group, scenario.seed, metrics, failure, invalid, time.perf_counter() - start,
+        scenario.name, job.group, scenario.seed, kind, metrics, failure, time.perf_counter() - start,
         None if out is None else str(out),
     )  # fmt: skip
 
 
 def run_jobs(
-    jobs: list[Job], workers: int, on_done: Callable[[JobResult], None] | None = None
+    jobs: list[Job], workers: int, stop: StopRequest, on_done: Callable[[JobResult], None] | None = None
 ) -> list[JobResult]:
-    """Run jobs on `workers` processes (1: in this process); results in job order.
+    """Run jobs on `workers` processes (1: in this process); the results in job order.
 
-    On Ctrl-C, jobs not started are cancelled, running ones stop, and KeyboardInterrupt propagates
-    after the finished results were passed to `on_done`.
+    After a stop request the jobs not finished have no result; finished ones were passed to `on_done`.
     """
     done: dict[int, JobResult] = {}
 
@@ -141,55 +104,70 @@ def run_jobs(
 
     if workers <= 1 or len(jobs) <= 1:
         for index, job in enumerate(jobs):
-            finish(index, run_job(dataclasses.replace(job, show_progress=True)))
-        return [done[i] for i in range(len(jobs))]
-    context = multiprocessing.get_context("forkserver")
-    with (
-        ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool,
-        bar(len(jobs), "runs", "run") as update,
-    ):
-        pending = {pool.submit(run_job, job): i for i, job in enumerate(jobs)}
-        try:
-            while pending:
-                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for future in finished:
-                    finish(pending.pop(future), future.result())
-                if update:
-                    update(len(done))
-        except KeyboardInterrupt:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-    return [done[i] for i in range(len(jobs))]
+            if stop.signum is not None:
+                break
+            stop.raising = True
+            try:
+                result = run_job(dataclasses.replace(job, show_progress=True))
+            except KeyboardInterrupt as exc:  # a signal, or Ctrl-C before the handlers were in place
+                stop.signum = stop.signum or getattr(exc, "signum", signal.SIGINT)
+                break
+            finally:
+                stop.raising = False
+            finish(index, result)
+        return [done[i] for i in sorted(done)]
+    with bar(len(jobs), "runs", "run") as update:
+
+        def heard(index: int, result: JobResult) -> None:
+            finish(index, result)
+            if update:
+                update(len(done))
+
+        run_pool(jobs, workers, run_job, died=_died, on_done=heard, stop=stop)
+    return [done[i] for i in sorted(done)]
 
 
-def judge(scenarios: list[Scenario], results: list[JobResult]) -> list[Outcome]:
-    """Group job results by variant, summarise them over seeds, check the criteria on the medians."""
-    outcomes = []
+def _died(job: Job, pid: int, reason: str) -> JobResult:
+    """The result of a job whose worker process `pid` is gone, after removing what it left half-written."""
+    if job.out_root is not None:
+        remove_stale_staging(job.out_root)
+    scenario = job.scenario
+    return JobResult(scenario.name, job.group, scenario.seed, "died", None, reason, 0.0, None)
+
+
+def variants(scenarios: list[Scenario], results: list[JobResult], seeds: int | None) -> list[Variant]:
+    """What the verdict needs of each variant: its plan and the seeds of it that ran."""
+    out = []
     for scenario in scenarios:
-        mine = [r for r in results if r.group == scenario.name]
-        outcome = Outcome(scenario.name, scenario, mine)
-        runs = [r.metrics for r in mine if r.metrics is not None]
-        if runs and len(runs) == len(mine):
-            outcome.summary = summarise(runs)
-            robot_criteria = {r.name: r.criteria for r in scenario.robots}
-            outcome.verdicts = evaluate(outcome.median_metrics, scenario.criteria, robot_criteria)
-        outcomes.append(outcome)
-    return outcomes
+        mine = sorted((r for r in results if r.group == scenario.name), key=lambda r: r.seed)
+        out.append(
+            Variant(
+                name=scenario.name,
+                variant=scenario.variant,
+                robots=tuple(r.name for r in scenario.robots),
+                seeds=tuple(scenario.seed + i for i in range(seeds or scenario.seeds)),
+                runs=tuple(SeedRun(r.seed, r.kind, r.metrics, r.failure, r.wall_time) for r in mine),
+                criteria=scenario.criteria,
+                robot_criteria={r.name: r.criteria for r in scenario.robots},
+                tolerances=scenario.tolerances,
+            )
+        )
+    return out
 
 
-def comparison_figures(outcomes: list[Outcome], out_root: Path) -> list[Path]:
+def comparison_figures(scenarios: list[Scenario], results: list[JobResult], out_root: Path) -> list[Path]:
     """For each group of two or more variants, figures with all of them overlaid (their first seeds),
     in `out_root/compare-<group>/`; variants without a written run are left out."""
     from runner.figures.plots import write_comparison_figures
     from runner.trace.record import Trace
 
     groups: dict[str, list[tuple[str, Trace]]] = {}
-    for outcome in outcomes:
-        group = outcome.scenario.group
-        folder = next((r.out_dir for r in outcome.results if r.out_dir), None)
-        if group is None or folder is None or not outcome.scenario.figures:
+    for scenario in scenarios:
+        group = scenario.group
+        folder = next((r.out_dir for r in results if r.group == scenario.name and r.out_dir), None)
+        if group is None or folder is None or not scenario.figures:
             continue
-        label = outcome.name.removeprefix(f"{group}__")
+        label = scenario.name.removeprefix(f"{group}__")
         groups.setdefault(group, []).append((label, Trace.load_npz(Path(folder) / "trace.npz")))
     written = []
     for group, traces in groups.items():

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from runner.errors import RunnerError
+from runner.lifetime import die_with_parent
 from runner.render.camera import OBLIQUE, TOP_DOWN, Camera, bounds, fit
 from runner.render.ffmpeg import H264Writer, concat
 from runner.render.overlay import Overlay
@@ -220,8 +221,12 @@ def _records_wheels(robot: RobotTrace) -> bool:
     return all(c is not None and np.isfinite(c).all() for c in columns)
 
 
-def _worker(trace: Trace, config: VideoConfig, ranges: list[range], paths: list[Path], tasks, events) -> None:
-    """A render process: takes segment indices from `tasks` until None, reports on `events`."""
+def _worker(
+    trace: Trace, config: VideoConfig, ranges: list[range], paths: list[Path], tasks, events, parent: int
+) -> None:
+    """A render process: takes segment indices from `tasks` until None, reports on `events`; it dies
+    with its `parent` process, even one killed without a chance to clean up."""
+    die_with_parent(parent)
     try:
         segments = ((ranges[i], paths[i]) for i in iter(tasks.get, None))
         renderer = _render_segments(trace, config, segments, lambda: events.put(("frame", None)))
@@ -246,7 +251,9 @@ def _render_in_processes(
     for _ in range(jobs):
         tasks.put(None)
     workers = [
-        context.Process(target=_worker, args=(trace, config, ranges, paths, tasks, events), daemon=True)
+        context.Process(
+            target=_worker, args=(trace, config, ranges, paths, tasks, events, os.getpid()), daemon=True
+        )
         for _ in range(jobs)
     ]
     for worker in workers:

@@ -1,7 +1,8 @@
-"""Batch reports: the summary table, JUnit XML, a JSON summary and a Markdown table.
+"""Batch reports from the verdict's rows: the summary table, JUnit XML, JSON and Markdown.
 
-Every report lists one row (one JUnit testcase) per scenario variant and robot. A variant that
-crashed still gets its rows, with the reason, so the files are well formed whatever happened.
+Every report lists one row (one JUnit testcase) per scenario variant and robot, with the status and
+reasons `runner.analysis.verdict.decide` gave it: they only format, so they cannot disagree. Each
+is well formed whatever the text (control characters, pipes, newlines, non-finite numbers).
 """
 
 from __future__ import annotations
@@ -9,12 +10,9 @@ from __future__ import annotations
 import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import TYPE_CHECKING
 
+from runner.report.escape import finite_json, markdown_cell, xml_text
 from runner.results import write_atomically
-
-if TYPE_CHECKING:
-    from runner.batch.jobs import Outcome
 
 #: (header, metric, scale, format) of the key metrics in tables.
 KEY_METRICS = (
@@ -25,93 +23,79 @@ KEY_METRICS = (
     ("g final", "g_final", 1.0, "{:.2f}"),
     ("g settle (s)", "g_settling_time", 1.0, "{:.1f}"),
 )
+_MARKS = {"passed": "✅ passed", "failed": "❌ failed", "error": "💥 error", "not run": "⏹ not run"}
 
 
-def rows(outcomes: list[Outcome], comparisons: dict[str, list] | None = None) -> list[dict]:
-    """One row per variant and robot: names, key metric medians, status and the reasons for a failure."""
-    out = []
-    for outcome in outcomes:
-        medians = outcome.median_metrics
-        robots = list(medians["robots"]) if medians else [r.name for r in outcome.scenario.robots]
-        regressions = [c for c in (comparisons or {}).get(outcome.name, []) if not c.passed]
-        for robot in robots:
-            values = medians["robots"][robot] if medians else {}
-            reasons = [text for who, text in outcome.failures if who in (robot, None)]
-            reasons += [f"regression: {c.line()}" for c in regressions if c.robot in (robot, None)]
-            out.append(
-                {
-                    "scenario": outcome.name,
-                    "variant": outcome.scenario.variant,
-                    "robot": robot,
-                    "seeds": len(outcome.results),
-                    "metrics": {metric: values.get(metric) for _, metric, _, _ in KEY_METRICS},
-                    "status": "passed" if not reasons else ("error" if medians is None else "failed"),
-                    "reasons": reasons,
-                    "wall_time": sum(r.wall_time for r in outcome.results),
-                }
-            )
-    return out
-
-
-def table(report_rows: list[dict]) -> str:
-    """The summary table printed at the end of a batch."""
-    header = ["scenario", "robot", *(h for h, _, _, _ in KEY_METRICS), "status"]
-    lines = [header] + [
-        [
-            r["scenario"],
-            r["robot"],
-            *(_cell(r["metrics"][m], s, f) for _, m, s, f in KEY_METRICS),
-            r["status"],
-        ]
-        for r in report_rows
+def _cells(row: dict) -> list[str]:
+    values = [row["metrics"].get(metric) for _, metric, _, _ in KEY_METRICS]
+    return [
+        "-" if v is None else fmt.format(v * scale)
+        for v, (_, _, scale, fmt) in zip(values, KEY_METRICS, strict=True)
     ]
+
+
+def table(rows: list[dict]) -> str:
+    """The summary table printed at the end of a batch, then one line per reason."""
+    header = ["scenario", "robot", *(h for h, _, _, _ in KEY_METRICS), "status"]
+    lines = [header] + [[r["scenario"], r["robot"], *_cells(r), r["status"]] for r in rows]
     widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
     text = ["  ".join(cell.ljust(w) for cell, w in zip(line, widths, strict=True)).rstrip() for line in lines]
     text.insert(1, "  ".join("-" * w for w in widths))
-    for r in report_rows:
+    for r in rows:
         text += [f"  {r['scenario']} / {r['robot']}: {reason}" for reason in r["reasons"]]
     return "\n".join(text)
 
 
-def _cell(value, scale: float, fmt: str) -> str:
-    return "-" if value is None else fmt.format(value * scale)
-
-
-def markdown(report_rows: list[dict]) -> str:
-    """A Markdown table for a pull-request comment."""
+def markdown(rows: list[dict], message: str | None = None) -> str:
+    """A Markdown table for a pull-request comment, then the reasons as a list."""
     header = ["scenario", "robot", *(h for h, _, _, _ in KEY_METRICS), "status"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for r in report_rows:
-        cells = [r["scenario"], r["robot"], *(_cell(r["metrics"][m], s, f) for _, m, s, f in KEY_METRICS)]
-        status = {"passed": "✅ passed", "failed": "❌ failed", "error": "💥 error"}[r["status"]]
-        lines.append("| " + " | ".join([*cells, status]) + " |")
-    failures = [
-        f"- `{r['scenario']}` / `{r['robot']}`: {reason}" for r in report_rows for reason in r["reasons"]
+    for r in rows:
+        cells = [markdown_cell(r["scenario"]), markdown_cell(r["robot"]), *_cells(r), _MARKS[r["status"]]]
+        lines.append("| " + " | ".join(cells) + " |")
+    reasons = [
+        f"- {markdown_cell(r['scenario'])} / {markdown_cell(r['robot'])}: {markdown_cell(reason)}"
+        for r in rows
+        for reason in r["reasons"]
     ]
-    return "\n".join(lines + ([""] + failures if failures else [])) + "\n"
+    tail = ([""] + reasons if reasons else []) + (["", markdown_cell(message)] if message else [])
+    return "\n".join(lines + tail) + "\n"
 
 
-def junit(report_rows: list[dict]) -> str:
-    """JUnit XML: a testcase per variant and robot, failures and errors with their reasons."""
+def junit(rows: list[dict]) -> str:
+    """JUnit XML: a testcase per variant and robot, failures and errors with their reasons.
+
+    A variant's wall time is shared by its robots' testcases, so the suite's time is the batch's.
+    """
+    variants = {r["scenario"]: r["wall_time"] for r in rows}
     suite = ET.Element(
         "testsuite",
         name="runner",
-        tests=str(len(report_rows)),
-        failures=str(sum(r["status"] == "failed" for r in report_rows)),
-        errors=str(sum(r["status"] == "error" for r in report_rows)),
-        time=f"{sum(r['wall_time'] for r in report_rows):.3f}",
+        tests=str(len(rows)),
+        failures=str(sum(r["status"] == "failed" for r in rows)),
+        errors=str(sum(r["status"] == "error" for r in rows)),
+        skipped=str(sum(r["status"] == "not run" for r in rows)),
+        time=f"{sum(variants.values()):.3f}",
     )
-    for r in report_rows:
-        case = ET.SubElement(
-            suite, "testcase", classname=r["scenario"], name=r["robot"], time=f"{r['wall_time']:.3f}"
-        )
+    for r in rows:
+        share = r["wall_time"] / max(1, r.get("robots_in_scenario", 1))
+        case = ET.SubElement(suite, "testcase", classname=r["scenario"], name=r["robot"], time=f"{share:.3f}")
+        reasons = [xml_text(reason) for reason in r["reasons"]]
         if r["status"] != "passed":
-            tag = "failure" if r["status"] == "failed" else "error"
-            element = ET.SubElement(case, tag, message="; ".join(r["reasons"])[:1000], type=tag)
-            element.text = "\n".join(r["reasons"])
+            tag = {"failed": "failure", "error": "error", "not run": "skipped"}[r["status"]]
+            element = ET.SubElement(case, tag, message="; ".join(reasons)[:1000], type=tag)
+            element.text = "\n".join(reasons)
         details = ET.SubElement(case, "system-out")
-        details.text = json.dumps({"variant": r["variant"], "seeds": r["seeds"], "metrics": r["metrics"]})
+        content = {"variant": r["variant"], "seeds": r["seeds"], "metrics": r["metrics"]}
+        details.text = xml_text(json.dumps(finite_json(content), allow_nan=False))
     return ET.tostring(suite, encoding="unicode", xml_declaration=True) + "\n"
+
+
+def json_report(rows: list[dict], message: str | None = None, exit_code: int | None = None) -> str:
+    """The rows as strict JSON: non-finite numbers are written as null, each with a note saying so."""
+    notes: list[str] = []
+    content = finite_json({"rows": rows, "message": message, "exit_code": exit_code}, notes=notes)
+    return json.dumps({**content, "notes": notes}, indent=2, allow_nan=False) + "\n"
 
 
 def write_report(path: Path, text: str) -> None:

@@ -31,7 +31,10 @@ from runner.scenario.disturbances import DISTURBANCE_KINDS
 from runner.scenario.video_config import VideoConfig
 from runner.scenario.yamlsource import Loc, YamlSource, dotted
 
-_NAME = r"^[A-Za-z0-9_.=-]+$"
+#: Names of scenarios, groups and robots: a folder name of its own (no separators, not hidden, no
+#: `.` or `..`), at most NAME_LENGTH characters.
+NAME_LENGTH = 100
+_NAME = rf"^[A-Za-z0-9_=-][A-Za-z0-9_.=-]{{0,{NAME_LENGTH - 1}}}$"
 PHYSICS_HZ = 240.0
 
 PathSpec = Annotated[Union[tuple(PATH_KINDS.values())], Field(discriminator="type")]  # noqa: UP007
@@ -163,7 +166,9 @@ class Scenario(Strict):
     video: VideoConfig = VideoConfig()
     figures: bool = Field(True, description="write the paper-style figures (PNG) with the results")
     group: str | None = Field(
-        None, description="variants sharing a group get comparison figures; default: a matrix's variants"
+        None,
+        pattern=_NAME,
+        description="variants sharing a group get comparison figures; default: a matrix's variants",
     )
     variant: dict[str, Any] = Field(default_factory=dict, description="set by matrix: this variant's values")
 
@@ -305,7 +310,10 @@ def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
             f"; did you mean {close[0]!r}?" if close else f" (allowed: {', '.join(allowed)})"
         )
     elif kind == "string_pattern_mismatch" and ctx.get("pattern") == _NAME:
-        what = f"may only hold letters, digits and _ . = - (got {got!r})"
+        what = (
+            f"may only hold letters, digits and _ . = -, not start with '.', and be at most "
+            f"{NAME_LENGTH} characters (got {got!r})"
+        )
     elif kind == "missing":
         what = "required key is missing"
     elif kind in _BOUNDS:

@@ -1,0 +1,70 @@
+"""Checks on a whole batch before anything runs: one folder per run, and every output writable.
+
+A results folder name is an identity: two runs of one batch that would write the same
+`--out/<name>/` (two files with one `name:`, a matrix `[0.1, "0.1"]`, a seed suffix that another
+scenario's name spells out, a `compare-<group>` folder) are refused, naming both files.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from runner.scenario.schema import Scenario
+
+
+def folder_names(scenario: Scenario, seeds: int | None) -> list[str]:
+    """The results folders one variant writes: its name, or one `<name>__seed=N` per seed."""
+    count = seeds or scenario.seeds
+    if count == 1:
+        return [scenario.name]
+    return [f"{scenario.name}__seed={scenario.seed + i}" for i in range(count)]
+
+
+def name_problems(loaded: list[tuple[Path, Scenario]], seeds: int | None) -> list[str]:
+    """One line per results folder that two runs of the batch would write (empty: none)."""
+    groups = [s.group for _, s in loaded if s.group is not None and s.figures]
+    claims = [
+        (("variant", i), path, f"name {scenario.name}", folder)
+        for i, (path, scenario) in enumerate(loaded)
+        for folder in folder_names(scenario, seeds)
+    ]
+    claims += [
+        (("group", scenario.group), path, f"group {scenario.group}", f"compare-{scenario.group}")
+        for path, scenario in loaded
+        if scenario.group is not None and groups.count(scenario.group) > 1 and scenario.figures
+    ]
+    owners: dict[str, tuple] = {}
+    problems = []
+    for identity, path, who, folder in claims:
+        first = owners.setdefault(folder, (identity, path, who))
+        if first[0] != identity:
+            problems.append(f"{path} ({who}) and {first[1]} ({first[2]}) would both write {folder}/")
+    return list(dict.fromkeys(problems))
+
+
+def writable_problems(out_root: Path, files: list[Path]) -> list[str]:
+    """One line per output that cannot be written: the results root, report files, the baselines folder
+    (passed as a file inside it)."""
+    problems = []
+    for folder, what in [(out_root, "--out")] + [(Path(f).parent, str(f)) for f in files]:
+        problem = _folder_problem(folder)
+        if problem:
+            problems.append(f"{what}: cannot write: {problem}")
+    problems += [f"{f}: cannot write: is a directory" for f in files if Path(f).is_dir()]
+    return problems
+
+
+def _folder_problem(folder: Path) -> str | None:
+    """Why files cannot be created in `folder` (made if missing), or None."""
+    existing = next((p for p in [folder, *folder.parents] if p.exists()), None)
+    if existing is not None and not existing.is_dir():
+        return f"{existing} is not a directory"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".runner-probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    return None

@@ -1,0 +1,149 @@
+"""A small pool of worker processes that survives a dead worker and stops on request.
+
+Each worker is a process with its own pipe; it takes one task at a time. A worker that dies (an
+out-of-memory kill, a segfault) costs only its task, which becomes `died(task, reason)`, and a fresh
+worker takes its place. A stop request terminates the running workers and leaves the queued tasks
+undone. Workers ignore Ctrl-C (the parent decides) and die with the parent.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+from collections.abc import Callable
+from dataclasses import dataclass
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+from runner.batch.signals import StopRequest
+from runner.lifetime import die_with_parent
+
+#: How long a terminated worker may take to go before it is killed, s.
+TERMINATE_GRACE = 5.0
+
+
+@dataclass
+class _Worker:
+    process: Any  # multiprocessing's Process
+    conn: Connection
+    task: int | None = None  # index of the task it is running
+
+
+def _serve(conn: Connection, work: Callable) -> None:
+    """A worker's life: run each task received until None (or the parent goes).
+
+    Its parent is the forkserver, which ends when the batch's process ends, however it ends.
+    """
+    die_with_parent(os.getppid())
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    while True:
+        try:
+            task = conn.recv()
+        except EOFError:
+            return
+        if task is None:
+            return
+        conn.send(work(task))
+
+
+def run_pool(
+    tasks: list,
+    workers: int,
+    work: Callable[[Any], Any],
+    *,
+    died: Callable[[Any, int, str], Any],
+    on_done: Callable[[int, Any], None],
+    stop: StopRequest,
+    context=None,
+) -> dict[int, Any]:
+    """Run `work(task)` for each task on `workers` processes; returns {task index: result}.
+
+    `died(task, pid, reason)` cleans up after a task whose worker died or was terminated and returns
+    the result that stands for it; `on_done(index, result)` hears each result as it comes. After a
+    stop request the tasks not finished are missing from the result.
+    """
+    context = context or multiprocessing.get_context("forkserver")
+    queue = list(range(len(tasks)))[::-1]
+    done: dict[int, Any] = {}
+    pool: list[_Worker] = []
+
+    def start() -> _Worker:
+        parent_end, child_end = context.Pipe()
+        process = context.Process(target=_serve, args=(child_end, work), daemon=True)
+        process.start()
+        child_end.close()
+        return _Worker(process, parent_end)
+
+    def finish(index: int, result) -> None:
+        done[index] = result
+        on_done(index, result)
+
+    try:
+        while (queue or any(w.task is not None for w in pool)) and stop.signum is None:
+            for worker in pool:
+                if worker.task is None and queue:
+                    worker.task = queue.pop()
+                    worker.conn.send(tasks[worker.task])
+            while queue and len(pool) < workers:
+                pool.append(start())
+                pool[-1].task = queue.pop()
+                pool[-1].conn.send(tasks[pool[-1].task])
+            busy = [w for w in pool if w.task is not None]
+            ready = wait([w.conn for w in busy] + [w.process.sentinel for w in busy] + [stop.wakeup_fd])
+            if stop.signum is not None:
+                break
+            if stop.wakeup_fd in ready:
+                os.read(stop.wakeup_fd, 512)  # a signal that is not a stop request
+            for worker in busy:
+                if worker.conn in ready or worker.process.sentinel in ready:
+                    result = _receive(worker)
+                    index, worker.task = worker.task, None
+                    if result is None:
+                        pool.remove(worker)
+                        finish(index, died(tasks[index], worker.process.pid, _death(worker.process)))
+                    else:
+                        finish(index, result[0])
+    finally:
+        _end(pool, tasks, died)
+    return done
+
+
+def _receive(worker: _Worker) -> tuple | None:
+    """(result,) from a worker, or None when it died without one."""
+    try:
+        if worker.conn.poll():
+            return (worker.conn.recv(),)
+    except (EOFError, OSError):
+        pass
+    return None
+
+
+def _death(process) -> str:
+    process.join(TERMINATE_GRACE)
+    code = process.exitcode
+    if code is not None and code < 0:
+        name = signal.Signals(-code).name
+        hint = " (out of memory?)" if -code == signal.SIGKILL else ""
+        return f"its worker process was killed by {name}{hint}"
+    return f"its worker process exited with code {code}"
+
+
+def _end(pool: list[_Worker], tasks: list, died: Callable) -> None:
+    """Stop every worker: idle ones are told to go, busy ones terminated (their tasks are undone)."""
+    for worker in pool:
+        if worker.task is None:
+            try:
+                worker.conn.send(None)
+            except OSError:
+                worker.process.terminate()
+        else:
+            worker.process.terminate()
+    for worker in pool:
+        worker.process.join(TERMINATE_GRACE)
+        if worker.process.is_alive():
+            worker.process.kill()
+            worker.process.join()
+        if worker.task is not None:
+            died(tasks[worker.task], worker.process.pid, "stopped")
+        worker.conn.close()
