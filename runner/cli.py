@@ -19,6 +19,7 @@ import argparse
 import glob
 import json
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -172,7 +173,11 @@ def main(argv: list[str] | None = None) -> int:
     if not loaded:
         print(f"nothing to run: no scenario files in {' '.join(args.paths)}", file=sys.stderr)
         return EXIT_INVALID
-    return _batch(args, loaded)
+    try:
+        return _batch(args, loaded)
+    except KeyboardInterrupt:  # Ctrl-C before the batch's own handlers were in place: nothing ran
+        print("interrupted before any run started", file=sys.stderr)
+        return 128 + signal.SIGINT
 
 
 def _batch(args, loaded) -> int:

@@ -9,6 +9,7 @@ jobs not finished undone and every folder already written intact.
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
 import signal
 import time
 import traceback
@@ -123,7 +124,11 @@ def run_jobs(
             if update:
                 update(len(done))
 
-        run_pool(jobs, workers, run_job, died=_died, on_done=heard, stop=stop)
+        # a run that ended with the stop request counts if it finished; one the signal broke does not
+        late = lambda result: result.kind == "finished"  # noqa: E731
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload([__name__])  # workers start with the simulator imported
+        run_pool(jobs, workers, run_job, died=_died, on_done=heard, stop=stop, late=late, context=context)
     return [done[i] for i in sorted(done)]
 
 

@@ -8,6 +8,7 @@ undone. Workers ignore Ctrl-C (the parent decides) and die with the parent.
 
 from __future__ import annotations
 
+import importlib
 import multiprocessing
 import os
 import signal
@@ -17,7 +18,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from runner.batch.signals import StopRequest
-from runner.lifetime import die_with_parent
+from runner.lifetime import die_with
 
 #: How long a terminated worker may take to go before it is killed, s.
 TERMINATE_GRACE = 5.0
@@ -30,12 +31,14 @@ class _Worker:
     task: int | None = None  # index of the task it is running
 
 
-def _serve(conn: Connection, work: Callable) -> None:
-    """A worker's life: run each task received until None (or the parent goes).
+def _serve(conn: Connection, work_name: str, batch_pid: int) -> None:
+    """A worker's life: run each task received until None, or until the batch's process ends.
 
-    Its parent is the forkserver, which ends when the batch's process ends, however it ends.
+    `work_name` ("module:function") is imported only once the worker is bound to the batch's life.
     """
-    die_with_parent(os.getppid())
+    die_with(batch_pid)
+    module, _, name = work_name.partition(":")
+    work = getattr(importlib.import_module(module), name)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     while True:
         try:
@@ -55,13 +58,15 @@ def run_pool(
     died: Callable[[Any, int, str], Any],
     on_done: Callable[[int, Any], None],
     stop: StopRequest,
+    late: Callable[[Any], bool] = lambda result: True,
     context=None,
 ) -> dict[int, Any]:
     """Run `work(task)` for each task on `workers` processes; returns {task index: result}.
 
     `died(task, pid, reason)` cleans up after a task whose worker died or was terminated and returns
     the result that stands for it; `on_done(index, result)` hears each result as it comes. After a
-    stop request the tasks not finished are missing from the result.
+    stop request the tasks not finished are missing from the result; a result that was already on its
+    way counts if `late(result)`.
     """
     context = context or multiprocessing.get_context("forkserver")
     queue = list(range(len(tasks)))[::-1]
@@ -70,7 +75,11 @@ def run_pool(
 
     def start() -> _Worker:
         parent_end, child_end = context.Pipe()
-        process = context.Process(target=_serve, args=(child_end, work), daemon=True)
+        process = context.Process(
+            target=_serve,
+            args=(child_end, f"{work.__module__}:{work.__qualname__}", os.getpid()),
+            daemon=True,
+        )
         process.start()
         child_end.close()
         return _Worker(process, parent_end)
@@ -105,6 +114,11 @@ def run_pool(
                     else:
                         finish(index, result[0])
     finally:
+        for worker in [w for w in pool if w.task is not None and w.conn.poll()]:
+            result = _receive(worker)
+            if result is not None and late(result[0]):
+                index, worker.task = worker.task, None
+                finish(index, result[0])
         _end(pool, tasks, died)
     return done
 

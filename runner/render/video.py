@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from runner.errors import RunnerError
-from runner.lifetime import die_with_parent
+from runner.lifetime import die_with
 from runner.render.camera import OBLIQUE, TOP_DOWN, Camera, bounds, fit
 from runner.render.ffmpeg import H264Writer, concat
 from runner.render.overlay import Overlay
@@ -226,7 +226,7 @@ def _worker(
 ) -> None:
     """A render process: takes segment indices from `tasks` until None, reports on `events`; it dies
     with its `parent` process, even one killed without a chance to clean up."""
-    die_with_parent(parent)
+    die_with(parent)
     try:
         segments = ((ranges[i], paths[i]) for i in iter(tasks.get, None))
         renderer = _render_segments(trace, config, segments, lambda: events.put(("frame", None)))
