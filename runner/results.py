@@ -104,11 +104,17 @@ def _write_json(path: Path, content: dict) -> None:
 
 
 def simulated_time(trace: Trace, duration: float) -> float:
-    """Simulated time of a run, s: `duration`, or up to the last recorded tick after a divergence."""
+    """Simulated time of a run, s: `duration`, or up to the tick that tripped a divergence guard.
+
+    That tick was not recorded: it is the earliest of the robots' next ticks after their last recorded one.
+    """
     if trace.failure is None:
         return duration
-    ends = [float(robot["t"][-1]) for robot in trace.robots if len(robot.data)]
-    return max(ends, default=0.0)
+    specs = trace.scenario["robots"]
+    return min(
+        float(robot["t"][-1]) + spec["controller"]["Ts"] if len(robot.data) else 0.0
+        for robot, spec in zip(trace.robots, specs, strict=True)
+    )
 
 
 def run_info(wall_time: float, simulated: float) -> dict:

@@ -121,9 +121,58 @@ def test_bless_then_check_catches_a_changed_gain(suite, tmp_path, capsys):
     assert "g_final (median)" in failure.get("message")
 
 
-def test_a_missing_baseline_is_reported_not_a_crash(suite, tmp_path, capsys):
-    assert run_cli(tmp_path, "check", str(suite / "a.yaml"), "--baselines", str(tmp_path / "none")) == 1
-    assert "a: no baseline" in capsys.readouterr().err
+def test_a_missing_baseline_fails_in_every_report(suite, tmp_path, capsys):
+    junit, md, summary = tmp_path / "j.xml", tmp_path / "r.md", tmp_path / "s.json"
+    reports = ["--junit", str(junit), "--markdown", str(md), "--json", str(summary)]
+    assert (
+        run_cli(tmp_path, "check", str(suite / "a.yaml"), "--baselines", str(tmp_path / "none"), *reports)
+        == 1
+    )
+    out = capsys.readouterr().out
+    assert re.search(r"^a\s+robot\s.*failed$", out, re.M) and "a / robot: no baseline" in out
+    root = ET.parse(junit).getroot()
+    assert root.get("failures") == "1" and "no baseline" in root.find("testcase/failure").get("message")
+    assert "❌ failed" in md.read_text() and "no baseline" in md.read_text()
+    assert json.loads(summary.read_text())["rows"][0]["status"] == "failed"
+
+
+def test_a_corrupt_baseline_is_an_error_naming_the_file_not_a_traceback(suite, tmp_path, capsys):
+    baselines = tmp_path / "baselines"
+    baselines.mkdir()
+    (baselines / "a.json").write_text('{"version": 1, "seeds"')
+    assert run_cli(tmp_path, "check", str(suite / "a.yaml"), "--baselines", str(baselines)) == 1
+    out = capsys.readouterr().out
+    assert (
+        re.search(r"^a\s+robot\s.*error$", out, re.M)
+        and f"baseline {baselines / 'a.json'} is unreadable" in out
+    )
+
+
+def test_bless_of_a_diverged_run_writes_no_baseline(suite, tmp_path, capsys):
+    (suite / "away.yaml").write_text(SCENARIO.format(name="away") + "guards: {bounds: 1.0}\n")
+    baselines = tmp_path / "baselines"
+    assert run_cli(tmp_path, "bless", str(suite / "away.yaml"), "--baselines", str(baselines)) == 1
+    assert not (baselines / "away.json").exists() and "not blessed: a run failed" in capsys.readouterr().out
+
+
+def test_check_with_other_seeds_than_the_baseline_is_an_error(suite, tmp_path, capsys):
+    baselines = ["--baselines", str(tmp_path / "baselines")]
+    assert run_cli(tmp_path, "bless", str(suite / "a.yaml"), "--seeds", "2", *baselines) == 0
+    assert run_cli(tmp_path, "check", str(suite / "a.yaml"), "--seeds", "1", *baselines) == 1
+    assert "was made over seeds [0, 1], this run has seeds [0]" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("paths", [["{tmp}/nothing/*.yaml"], ["{tmp}/empty"]])
+def test_nothing_to_run_exits_2(tmp_path, capsys, paths):
+    (tmp_path / "empty").mkdir()
+    assert run_cli(tmp_path, *(p.format(tmp=tmp_path) for p in paths)) == 2
+    assert "nothing to run" in capsys.readouterr().err
+
+
+def test_a_seed_count_below_one_is_a_usage_error(suite, tmp_path):
+    with pytest.raises(SystemExit) as exit_:
+        run_cli(tmp_path, str(suite / "a.yaml"), "--seeds", "-1")
+    assert exit_.value.code == 2
 
 
 def test_markdown_report(suite, tmp_path):
@@ -144,6 +193,137 @@ def test_ctrl_c_keeps_the_finished_results(suite, tmp_path, monkeypatch, capsys)
         return real(job)
 
     monkeypatch.setattr(batch, "run_job", interrupt_second)
-    assert run_cli(tmp_path, str(suite), "--jobs", "1") == 130
+    summary = tmp_path / "s.json"
+    assert run_cli(tmp_path, str(suite), "--jobs", "1", "--json", str(summary)) == 130
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["a"]
-    assert "interrupted" in capsys.readouterr().err
+    assert "interrupted by SIGINT: 2 of 3 rows not run" in capsys.readouterr().err
+    assert [r["status"] for r in json.loads(summary.read_text())["rows"]] == ["passed", "not run", "not run"]
+
+
+def tree(folder):
+    """Every file under `folder` with its bytes."""
+    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture
+def kept(tmp_path):
+    """An --out folder holding other things: they must stay byte for byte."""
+    out = tmp_path / "out"
+    (out / "other").mkdir(parents=True)
+    (out / "other" / "metrics.json").write_text('{"mine": 1}')
+    (out / "notes.txt").write_text("keep me")
+    (out / ".hidden").write_text("and me")
+    return out
+
+
+@pytest.mark.parametrize(
+    "file, text",
+    [
+        ("dot.yaml", 'name: "."\n'),
+        ("dots.yaml", 'name: ".."\n'),
+        ("..yaml", ""),  # no name: the file's stem, "."
+        ("slash.yaml", 'name: "a/b"\n'),
+        ("long.yaml", f"name: {'x' * 101}\n"),
+        ("group.yaml", 'group: "/../../x"\n'),
+    ],
+)
+def test_a_name_that_is_not_a_folder_of_its_own_is_refused(tmp_path, kept, capsys, file, text):
+    folder = tmp_path / "in"
+    folder.mkdir()
+    (folder / file).write_text(text + SCENARIO.format(name="n").replace("name: n\n", ""))
+    before = tree(kept)
+    assert run_cli(tmp_path, str(folder)) == 2
+    assert tree(kept) == before and not (tmp_path / "x").exists()
+    assert "may only hold letters, digits and _ . = -, not start with '.'" in capsys.readouterr().err
+
+
+def test_a_run_replaces_only_its_own_folder(suite, tmp_path, kept):
+    before = tree(kept)
+    assert run_cli(tmp_path, str(suite / "a.yaml")) == 0
+    assert run_cli(tmp_path, str(suite / "a.yaml")) == 0  # replacing its own older folder
+    after = tree(kept)
+    assert {k: v for k, v in after.items() if k.parts[0] != "a"} == before
+    assert sorted(p.name for p in kept.iterdir()) == [".hidden", "a", "notes.txt", "other"]
+
+
+@pytest.mark.parametrize("twin", ["file", "matrix", "seed"])
+def test_two_runs_writing_one_folder_are_refused_before_anything_runs(suite, tmp_path, capsys, twin):
+    if twin == "file":
+        (suite / "z.yaml").write_text(SCENARIO.format(name="a"))
+        expected = [str(suite / "z.yaml"), str(suite / "a.yaml"), "would both write a/"]
+    elif twin == "matrix":
+        (suite / "z.yaml").write_text(SCENARIO.format(name="m") + 'matrix: {controller.mu: [0.1, "0.1"]}\n')
+        expected = [str(suite / "z.yaml"), "would both write m__mu=0.1/"]
+    else:
+        (suite / "z.yaml").write_text(SCENARIO.format(name="b__seed=1"))
+        (suite / "b.yaml").write_text(SCENARIO.format(name="b") + "seeds: 2\n")
+        expected = [str(suite / "z.yaml"), str(suite / "b.yaml"), "would both write b__seed=1/"]
+    assert run_cli(tmp_path, str(suite)) == 2
+    err = capsys.readouterr().err
+    assert all(text in err for text in expected), err
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_results_inside_a_scanned_folder_are_not_scenarios(suite, tmp_path, capsys):
+    args = [str(suite), "--out", str(suite / "results"), "--no-video", "--no-figures"]
+    assert main(args) == 0
+    assert main(args) == 0
+    assert main([str(suite), "--out", str(tmp_path / "elsewhere"), "--no-video", "--no-figures"]) == 0
+    runs = [line for line in capsys.readouterr().out.splitlines() if " -> " in line]
+    assert len(runs) == 9  # a, b, c three times; never results/*/scenario.resolved.yaml
+
+
+def test_stale_staging_is_removed_by_the_next_run_and_live_staging_kept(suite, tmp_path, capsys):
+    import os
+
+    out = tmp_path / "out"
+    dead, live = out / ".x.partial-999999999", out / f".y.partial-{os.getpid()}"
+    for folder in (dead, live):
+        folder.mkdir(parents=True)
+        (folder / "trace.npz").write_bytes(b"half")
+    (out / ".z.json.partial-999999999").write_text("half a report")
+    assert run_cli(tmp_path, str(suite / "a.yaml")) == 0
+    line = next(line for line in capsys.readouterr().out.splitlines() if "stale" in line)
+    assert line.startswith("removed 2 stale staging leftover(s)") and ".x.partial-999999999" in line
+    assert sorted(p.name for p in out.iterdir()) == [live.name, "a"]
+
+
+@pytest.mark.parametrize("where", ["out", "junit", "json", "markdown"])
+def test_unwritable_outputs_are_refused_before_simulating(suite, tmp_path, monkeypatch, capsys, where):
+    monkeypatch.setattr(batch, "run", lambda *a, **k: pytest.fail("simulated"))
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    paths = {"out": str(tmp_path / "out"), where: str(blocker / "x")}
+    if where == "json":
+        paths["json"] = str(tmp_path)  # a directory
+    args = [str(suite / "a.yaml"), "--out", paths.pop("out"), "--no-video"]
+    args += [f"--{flag}={path}" for flag, path in paths.items()]
+    assert main(args) == 2
+    assert "cannot write" in capsys.readouterr().err
+
+
+def test_run_json_says_what_was_simulated_after_a_divergence(suite, tmp_path):
+    line = "name: away\nduration: 3\npath: {type: line, speed: 0.5}\nguards: {bounds: 0.5}\n"
+    (suite / "away.yaml").write_text(line)
+    assert run_cli(tmp_path, str(suite / "away.yaml")) == 1
+    info = json.loads((tmp_path / "out" / "away" / "run.json").read_text())
+    failure = json.loads((tmp_path / "out" / "away" / "metrics.json").read_text())["failure"]
+    when = float(re.search(r"at t = ([0-9.]+) s", failure).group(1))
+    assert 0.5 < when < 2.5 and info["simulated_time_s"] == pytest.approx(when, abs=1e-9)
+    assert info["real_time_factor"] == pytest.approx(info["simulated_time_s"] / info["wall_time_s"])
+
+
+def test_junit_counts_a_multi_robot_scenario_once(tmp_path):
+    folder = tmp_path / "suite"
+    folder.mkdir()
+    robot = "  - {{name: {n}, initial_pose: {{x: {x}}}, path: {{type: line, speed: 0.2}}}}\n"
+    (folder / "pair.yaml").write_text(
+        "name: pair\nduration: 2\nrobots:\n" + robot.format(n="p", x=0.0) + robot.format(n="q", x=1.0)
+    )
+    junit, summary = tmp_path / "j.xml", tmp_path / "s.json"
+    assert run_cli(tmp_path, str(folder), "--junit", str(junit), "--json", str(summary)) == 0
+    wall = json.loads(summary.read_text())["rows"][0]["wall_time"]  # the scenario's, both robots in it
+    suite = ET.parse(junit).getroot()
+    cases = [float(c.get("time")) for c in suite]
+    assert len(cases) == 2 and float(suite.get("time")) == pytest.approx(wall, abs=1e-3)
+    assert sum(cases) == pytest.approx(wall, abs=2e-3)
