@@ -217,24 +217,24 @@ def kept(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "file, text",
+    "file, text, says",
     [
-        ("dot.yaml", 'name: "."\n'),
-        ("dots.yaml", 'name: ".."\n'),
-        ("..yaml", ""),  # no name: the file's stem, "."
-        ("slash.yaml", 'name: "a/b"\n'),
-        ("long.yaml", f"name: {'x' * 101}\n"),
-        ("group.yaml", 'group: "/../../x"\n'),
+        ("dot.yaml", 'name: "."\n', "may not be empty or start with '.' (got '.')"),
+        ("dots.yaml", 'name: ".."\n', "may not be empty or start with '.' (got '..')"),
+        ("..yaml", "", "may not be empty or start with '.' (got '.')"),  # no name: the file's stem
+        ("slash.yaml", 'name: "a/b"\n', "may only hold letters, digits and _ . = - (got 'a/b')"),
+        ("long.yaml", f"name: {'x' * 101}\n", "may be at most 100 characters (got 101)"),
+        ("group.yaml", 'group: "/../../x"\n', "group: may only hold letters"),
     ],
 )
-def test_a_name_that_is_not_a_folder_of_its_own_is_refused(tmp_path, kept, capsys, file, text):
+def test_a_name_that_is_not_a_folder_of_its_own_is_refused(tmp_path, kept, capsys, file, text, says):
     folder = tmp_path / "in"
     folder.mkdir()
     (folder / file).write_text(text + SCENARIO.format(name="n").replace("name: n\n", ""))
     before = tree(kept)
     assert run_cli(tmp_path, str(folder)) == 2
     assert tree(kept) == before and not (tmp_path / "x").exists()
-    assert "may only hold letters, digits and _ . = -, not start with '.'" in capsys.readouterr().err
+    assert says in capsys.readouterr().err
 
 
 def test_a_run_replaces_only_its_own_folder(suite, tmp_path, kept):

@@ -87,12 +87,17 @@ def leftovers(out: Path) -> list[str]:
 
 
 @pytest.mark.parametrize(
-    "how, code",
-    [("SIGINT to the group", 130), ("SIGINT to the main process", 130), ("SIGTERM", 143)],
+    "how, jobs, code",
+    [
+        ("SIGINT to the group", 2, 130),
+        ("SIGINT to the main process", 2, 130),
+        ("SIGTERM", 2, 143),
+        ("SIGTERM", 1, 143),  # runs in the runner's own process
+    ],
 )
-def test_a_signal_stops_the_batch_and_writes_the_reports_for_what_finished(batch, tmp_path, how, code):
+def test_a_signal_stops_the_batch_and_writes_the_reports_for_what_finished(batch, tmp_path, how, jobs, code):
     out, report, junit = tmp_path / "out", tmp_path / "r.json", tmp_path / "j.xml"
-    runner = start(tmp_path, batch, "--out", out, "--jobs", 2, "--no-video", "--no-figures",
+    runner = start(tmp_path, batch, "--out", out, "--jobs", jobs, "--no-video", "--no-figures",
                    "--json", report, "--junit", junit)  # fmt: skip
     until(lambda: finished_lines(tmp_path), STARTUP, "a first finished run")
     if how == "SIGINT to the group":

@@ -310,10 +310,7 @@ def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
             f"; did you mean {close[0]!r}?" if close else f" (allowed: {', '.join(allowed)})"
         )
     elif kind == "string_pattern_mismatch" and ctx.get("pattern") == _NAME:
-        what = (
-            f"may only hold letters, digits and _ . = -, not start with '.', and be at most "
-            f"{NAME_LENGTH} characters (got {got!r})"
-        )
+        what = _name_problem(str(got))
     elif kind == "missing":
         what = "required key is missing"
     elif kind in _BOUNDS:
@@ -335,6 +332,15 @@ def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
     else:
         what = f"{err['msg'][0].lower()}{err['msg'][1:]} (got {got!r})"
     return loc, what
+
+
+def _name_problem(name: str) -> str:
+    """What is wrong with a scenario, group or robot name (see _NAME)."""
+    if re.fullmatch(r"[A-Za-z0-9_.=-]*", name) is None:
+        return f"may only hold letters, digits and _ . = - (got {name!r})"
+    if name.startswith(".") or not name:
+        return f"names a folder of its own: may not be empty or start with '.' (got {name!r})"
+    return f"may be at most {NAME_LENGTH} characters (got {len(name)})"
 
 
 _BOUNDS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
