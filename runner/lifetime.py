@@ -32,12 +32,12 @@ def die_with(pid: int) -> None:
 
 
 def _watch(pid: int, parent: int) -> None:
-    while not _gone(pid) and os.getppid() == parent:
+    while not process_gone(pid) and os.getppid() == parent:
         time.sleep(WATCH_PERIOD)
     os.kill(os.getpid(), signal.SIGKILL)
 
 
-def _gone(pid: int) -> bool:
+def process_gone(pid: int) -> bool:
     """Whether process `pid` has ended (a zombie has)."""
     try:
         os.kill(pid, 0)

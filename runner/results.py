@@ -20,6 +20,7 @@ import numpy as np
 import yaml
 
 from runner._version import VERSION as __version__
+from runner.lifetime import process_gone
 from runner.trace.record import Trace
 
 #: A staging leftover beside a results folder or file: `.NAME.partial-PID` or `.NAME.old-PID`.
@@ -31,7 +32,7 @@ def remove_stale_staging(out_root: Path) -> list[str]:
     removed = []
     for entry in sorted(Path(out_root).iterdir()) if Path(out_root).is_dir() else ():
         match = _STAGING.match(entry.name)
-        if match is None or _alive(int(match["pid"])):
+        if match is None or not process_gone(int(match["pid"])):
             continue
         if entry.is_dir() and not entry.is_symlink():
             shutil.rmtree(entry, ignore_errors=True)
@@ -39,16 +40,6 @@ def remove_stale_staging(out_root: Path) -> list[str]:
             entry.unlink(missing_ok=True)
         removed.append(entry.name)
     return removed
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def write_atomically(path: Path, write: Callable[[Path], None]) -> None:

@@ -8,6 +8,7 @@ undone. Workers ignore Ctrl-C (the parent decides) and die with the parent.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import multiprocessing
 import os
@@ -90,14 +91,11 @@ def run_pool(
 
     try:
         while (queue or any(w.task is not None for w in pool)) and stop.signum is None:
+            while len(pool) < workers and len(queue) > sum(w.task is None for w in pool):
+                pool.append(start())
             for worker in pool:
                 if worker.task is None and queue:
-                    worker.task = queue.pop()
-                    worker.conn.send(tasks[worker.task])
-            while queue and len(pool) < workers:
-                pool.append(start())
-                pool[-1].task = queue.pop()
-                pool[-1].conn.send(tasks[pool[-1].task])
+                    _assign(worker, queue.pop(), tasks)
             busy = [w for w in pool if w.task is not None]
             ready = wait([w.conn for w in busy] + [w.process.sentinel for w in busy] + [stop.wakeup_fd])
             if stop.signum is not None:
@@ -121,6 +119,12 @@ def run_pool(
                 finish(index, result[0])
         _end(pool, tasks, died)
     return done
+
+
+def _assign(worker: _Worker, index: int, tasks: list) -> None:
+    worker.task = index
+    with contextlib.suppress(OSError):  # it died: its sentinel says so and the task is reported as died
+        worker.conn.send(tasks[index])
 
 
 def _receive(worker: _Worker) -> tuple | None:
