@@ -104,18 +104,7 @@ def run_jobs(
             on_done(result)
 
     if workers <= 1 or len(jobs) <= 1:
-        for index, job in enumerate(jobs):
-            if stop.signum is not None:
-                break
-            stop.raising = True
-            try:
-                result = run_job(dataclasses.replace(job, show_progress=True))
-            except KeyboardInterrupt as exc:  # a signal, or Ctrl-C before the handlers were in place
-                stop.signum = stop.signum or getattr(exc, "signum", signal.SIGINT)
-                break
-            finally:
-                stop.raising = False
-            finish(index, result)
+        _run_here(jobs, stop, finish)
         return [done[i] for i in sorted(done)]
     with bar(len(jobs), "runs", "run") as update:
 
@@ -130,6 +119,22 @@ def run_jobs(
         context.set_forkserver_preload([__name__])  # workers start with the simulator imported
         run_pool(jobs, workers, run_job, died=_died, on_done=heard, stop=stop, late=late, context=context)
     return [done[i] for i in sorted(done)]
+
+
+def _run_here(jobs: list[Job], stop: StopRequest, finish: Callable[[int, JobResult], None]) -> None:
+    """Run jobs in turn in this process, with progress bars; a stop signal interrupts the one running."""
+    for index, job in enumerate(jobs):
+        if stop.signum is not None:
+            return
+        stop.raising = True
+        try:
+            result = run_job(dataclasses.replace(job, show_progress=True))
+        except KeyboardInterrupt as exc:  # Interrupted by a stop signal, or a plain KeyboardInterrupt
+            stop.signum = stop.signum or getattr(exc, "signum", signal.SIGINT)
+            return
+        finally:
+            stop.raising = False
+        finish(index, result)
 
 
 def _died(job: Job, pid: int, reason: str) -> JobResult:
