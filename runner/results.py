@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import re
 import shutil
 import sys
 from collections.abc import Callable
@@ -20,9 +21,28 @@ import numpy as np
 import yaml
 
 from runner._version import VERSION as __version__
+from runner.lifetime import process_gone
 from runner.trace.portable import portable_argv, portable_scenario
 from runner.trace.record import Trace
 from runner.trace.tum import write_tum
+
+#: A staging leftover beside a results folder or file: `.NAME.partial-PID` or `.NAME.old-PID`.
+_STAGING = re.compile(r"^\..+\.(?:partial|old)-(?P<pid>[0-9]+)$")
+
+
+def remove_stale_staging(out_root: Path) -> list[str]:
+    """Remove the staging leftovers in `out_root` whose writing process is gone; returns their names."""
+    removed = []
+    for entry in sorted(Path(out_root).iterdir()) if Path(out_root).is_dir() else ():
+        match = _STAGING.match(entry.name)
+        if match is None or not process_gone(int(match["pid"])):
+            continue
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            entry.unlink(missing_ok=True)
+        removed.append(entry.name)
+    return removed
 
 
 def write_atomically(path: Path, write: Callable[[Path], None]) -> None:
@@ -79,8 +99,25 @@ def _write_json(path: Path, content: dict) -> None:
         out.write("\n")
 
 
+def simulated_time(trace: Trace, duration: float) -> float:
+    """Simulated time of a run, s: `duration`, or up to the tick that tripped a divergence guard.
+
+    That tick was not recorded: it is the earliest of the robots' next ticks after their last recorded one.
+    """
+    if trace.failure is None:
+        return duration
+    specs = trace.scenario["robots"]
+    return min(
+        float(robot["t"][-1]) + spec["controller"]["Ts"] if len(robot.data) else 0.0
+        for robot, spec in zip(trace.robots, specs, strict=True)
+    )
+
+
 def run_info(wall_time: float, simulated: float) -> dict:
-    """run.json: what varies between identical runs (time, machine, versions), kept out of metrics.json."""
+    """run.json: what varies between identical runs (time, machine, versions), kept out of metrics.json.
+
+    `simulated` is the simulated time actually run, s (see `simulated_time`).
+    """
     return {
         "wall_time_s": wall_time,
         "simulated_time_s": simulated,

@@ -32,7 +32,10 @@ from runner.scenario.placement import key_places, misplaced
 from runner.scenario.video_config import VideoConfig
 from runner.scenario.yamlsource import Loc, YamlSource, dotted
 
-_NAME = r"^[A-Za-z0-9_.=-]+$"
+#: Names of scenarios, groups and robots: a folder name of its own (no separators, not hidden, no
+#: `.` or `..`), at most NAME_LENGTH characters.
+NAME_LENGTH = 100
+_NAME = rf"^[A-Za-z0-9_=-][A-Za-z0-9_.=-]{{0,{NAME_LENGTH - 1}}}$"
 PHYSICS_HZ = 240.0
 
 PathSpec = Annotated[Union[tuple(PATH_KINDS.values())], Field(discriminator="type")]  # noqa: UP007
@@ -166,7 +169,9 @@ class Scenario(Strict):
     video: VideoConfig = VideoConfig()
     figures: bool = Field(True, description="write the paper-style figures (PNG) with the results")
     group: str | None = Field(
-        None, description="variants sharing a group get comparison figures; default: a matrix's variants"
+        None,
+        pattern=_NAME,
+        description="variants sharing a group get comparison figures; default: a matrix's variants",
     )
     variant: dict[str, Any] = Field(default_factory=dict, description="set by matrix: this variant's values")
 
@@ -336,7 +341,7 @@ def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
             f"; did you mean {close[0]!r}?" if close else f" (allowed: {', '.join(allowed)})"
         )
     elif kind == "string_pattern_mismatch" and ctx.get("pattern") == _NAME:
-        what = f"may only hold letters, digits and _ . = - (got {got!r})"
+        what = _name_problem(str(got))
     elif kind == "missing":
         what = "required key is missing"
     elif kind in _BOUNDS:
@@ -358,6 +363,15 @@ def _describe(data, err: dict, to_user) -> tuple[Loc, str]:
     else:
         what = f"{err['msg'][0].lower()}{err['msg'][1:]} (got {got!r})"
     return loc, what
+
+
+def _name_problem(name: str) -> str:
+    """What is wrong with a scenario, group or robot name (see _NAME)."""
+    if re.fullmatch(r"[A-Za-z0-9_.=-]*", name) is None:
+        return f"may only hold letters, digits and _ . = - (got {name!r})"
+    if name.startswith(".") or not name:
+        return f"names a folder of its own: may not be empty or start with '.' (got {name!r})"
+    return f"may be at most {NAME_LENGTH} characters (got {len(name)})"
 
 
 _BOUNDS = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
