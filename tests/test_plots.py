@@ -1,26 +1,42 @@
-"""Figures: the files are written, are PNGs, have fixed names, and nothing half-written is left."""
+"""Figures: PDF beside a 300-dpi PNG at one column's size, readable labels, fonts of at least 8 pt,
+legends outside the axes, coincident curves told apart, disturbances and insets, degenerate traces."""
 
 from __future__ import annotations
 
 import math
+import re
+import struct
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
+from matplotlib.text import Text
 
+from runner.figures.labels import variant_label
+from runner.figures.marks import zoom_end
 from runner.figures.plots import write_comparison_figures, write_figures
+from runner.figures.style import DPI, FIGURE_SIZE
 from runner.trace.record import COLUMNS, RobotTrace, Trace
 
-NAMES = ["error_x.png", "error_y.png", "error_theta.png", "trajectory.png", "gain.png"]
+KINDS = ["error_x", "error_y", "error_theta", "trajectory", "gain"]
+NAMES = [f"{kind}.{fmt}" for kind in KINDS for fmt in ("pdf", "png")]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
-def made_up_trace(offset: float, robots: tuple[str, ...] = ("robot",), estimator: bool = False) -> Trace:
-    """Robots converging onto the unit circle from `offset` m outside it, 3 s at 10 Hz."""
-    t = np.arange(30) * 0.1
+def made_up_trace(
+    offset: float,
+    robots: tuple[str, ...] = ("robot",),
+    estimator: bool = False,
+    seconds: float = 3.0,
+    scenario: dict | None = None,
+    events: tuple[dict, ...] = (),
+) -> Trace:
+    """Robots converging onto the unit circle from `offset` m outside it within ~2 s, at 10 Hz."""
+    t = np.arange(round(seconds * 10)) * 0.1
     records = []
     for i, name in enumerate(robots):
         data = np.zeros((len(t), len(COLUMNS)))
-        radius = 1.0 + offset * np.exp(-t) + 0.1 * i
+        radius = 1.0 + (offset + 0.1 * i) * np.exp(-3 * t)
         values = {
             "t": t,
             "x_ref": np.cos(t),
@@ -28,10 +44,10 @@ def made_up_trace(offset: float, robots: tuple[str, ...] = ("robot",), estimator
             "theta_ref": t + math.pi / 2,
             "x": radius * np.cos(t),
             "y": radius * np.sin(t),
-            "theta": t + math.pi / 2 - 0.1,
+            "theta": t + math.pi / 2 - 0.1 * np.exp(-3 * t),
             "x_est": radius * np.cos(t) + 0.01 * t,
             "y_est": radius * np.sin(t),
-            "g": 2.0 + 28.0 * np.exp(-t),
+            "g": 2.0 + 28.0 * np.exp(-3 * t),
         }
         for column, v in values.items():
             data[:, COLUMNS.index(column)] = v
@@ -40,56 +56,192 @@ def made_up_trace(offset: float, robots: tuple[str, ...] = ("robot",), estimator
         {"name": n, "color": [0.2 * i, 0.5, 0.8], "estimator": {"type": "ekf" if estimator else "truth"}}
         for i, n in enumerate(robots)
     ]
-    return Trace({"name": "made_up", "duration": 3.0, "robots": specs}, tuple(records))
+    scenario = {"name": "made_up", "duration": seconds, "robots": specs, **(scenario or {})}
+    return Trace(scenario, tuple(records), events)
 
 
-def assert_pngs(paths, folder, names):
+def table1(seconds: float = 3.0) -> list[tuple[str, Trace]]:
+    """The six Table 1 variants, labelled with their slugs as the batch does; all converge alike."""
+    cases = [(True, {"controller.mu": mu, "controller.g_init": g}) for mu in (0.1, 0.3) for g in (30.0, 40.0)]
+    cases += [(False, {"controller.g_init": g}) for g in (30.0, 40.0)]
+    out = []
+    for adaptive, variant in cases:
+        slug = ("circle_adaptive" if adaptive else "circle_constant") + "".join(
+            f"__{k.split('.')[-1]}={v:g}" for k, v in variant.items()
+        )
+        trace = made_up_trace(0.5, seconds=seconds)
+        trace.scenario.update(name=slug, variant=variant)
+        trace.scenario["robots"][0]["controller"] = {"adaptive": adaptive}
+        out.append((slug, trace))
+    return out
+
+
+EVENTS = (
+    {"t": 8.0, "robot": "a", "kind": "push", "phase": "start", "label": "push 4.2 N s"},
+    {"t": 18.0, "robot": "a", "kind": "force", "phase": "start", "label": "force 13 N"},
+    {"t": 18.0, "robot": "b", "kind": "force", "phase": "start", "label": "force 13 N"},
+    {"t": 21.0, "robot": "a", "kind": "force", "phase": "end", "label": "force 13 N ends"},
+    {"t": 21.0, "robot": "b", "kind": "force", "phase": "end", "label": "force 13 N ends"},
+    {"t": 0.0, "robot": "a", "kind": "link", "phase": "start", "label": "link 0.2 s"},
+)
+
+
+@pytest.fixture(scope="module")
+def drawn(tmp_path_factory):
+    """A two-robot run (odometry-like `a`, EKF-like `b`, 30 s, disturbances) and the six Table 1
+    variants, drawn once: (paths written, the Figure objects saved by file name)."""
+    figures: dict[str, Figure] = {}
+    save = Figure.savefig
+
+    def keep(self, path, **kwargs):
+        figures[re.sub(r"^\.|\.partial-\d+$", "", path.name)] = self
+        return save(self, path, **kwargs)
+
+    folder = tmp_path_factory.mktemp("figures")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(Figure, "savefig", keep)
+        run = made_up_trace(0.5, robots=("a", "b"), estimator=True, seconds=30, events=EVENTS)
+        paths = write_figures(run, folder / "run")
+        paths += write_comparison_figures(table1(seconds=30), folder / "cmp")
+    return paths, figures
+
+
+def png_size(path) -> tuple[int, int]:
+    return struct.unpack(">II", path.read_bytes()[16:24])
+
+
+def pdf_size_pt(path) -> tuple[float, float]:
+    box = re.search(rb"/MediaBox \[\s*0 0 ([\d.]+) ([\d.]+)\s*\]", path.read_bytes())
+    return float(box.group(1)), float(box.group(2))
+
+
+def assert_files(paths, folder, names):
     assert [p.name for p in paths] == names
     for path in paths:
-        assert path.parent == folder and path.read_bytes()[:8] == PNG_SIGNATURE
-        assert path.stat().st_size > 5000  # more than an empty canvas
+        assert path.parent == folder
+        if path.suffix == ".png":
+            assert path.read_bytes()[:8] == PNG_SIGNATURE and path.stat().st_size > 5000
+            assert png_size(path) == (round(FIGURE_SIZE[0] * DPI), round(FIGURE_SIZE[1] * DPI))
+        else:
+            assert path.read_bytes()[:5] == b"%PDF-"
+            assert pdf_size_pt(path) == pytest.approx((FIGURE_SIZE[0] * 72, FIGURE_SIZE[1] * 72))
     assert sorted(p.name for p in folder.iterdir()) == sorted(names)  # no temporary files left
 
 
-def test_run_figures_are_written_as_pngs(tmp_path):
-    paths = write_figures(made_up_trace(0.5, estimator=True), tmp_path / "figs")
-    assert_pngs(paths, tmp_path / "figs", NAMES)
+def texts(figure: Figure) -> list[Text]:
+    return [t for t in figure.findobj(Text) if t.get_visible() and t.get_text().strip()]
 
 
-def test_several_robots_share_each_figure(tmp_path):
-    paths = write_figures(made_up_trace(0.5, robots=("a", "b")), tmp_path)
-    assert_pngs(paths, tmp_path, NAMES)
+def legend_texts(figure: Figure) -> list[str]:
+    return [t.get_text() for legend in figure.legends for t in legend.get_texts()]
 
 
-def test_comparison_figures_overlay_every_variant(tmp_path):
-    variants = [
-        ("g fixed", made_up_trace(0.5)),
-        ("adaptive", made_up_trace(0.3)),
-        ("pair", made_up_trace(0.2, ("a", "b"))),
-    ]
-    paths = write_comparison_figures(variants, tmp_path)
-    assert_pngs(paths, tmp_path, [f"compare_{n}" for n in NAMES])
+def test_run_figures_are_pdf_and_300_dpi_png_one_column_wide(drawn):
+    assert FIGURE_SIZE == (3.4, 2.4) and DPI == 300
+    paths, _ = drawn
+    assert_files(paths[:10], paths[0].parent, NAMES)
+    assert_files(paths[10:], paths[10].parent, [f"compare_{n}" for n in NAMES])
 
 
-def test_figures_are_reproducible(tmp_path):
-    trace = made_up_trace(0.5)
-    first = [p.read_bytes() for p in write_figures(trace, tmp_path / "a")]
-    second = [p.read_bytes() for p in write_figures(trace, tmp_path / "b")]
-    assert first == second
+def test_every_text_is_at_least_8_pt_and_legends_sit_outside_the_axes(drawn):
+    _, figures = drawn
+    assert len(figures) == 20
+    for name, figure in figures.items():
+        assert min(t.get_fontsize() for t in texts(figure)) >= 8.0, name
+        renderer = figure.canvas.get_renderer()
+        main = figure.axes[0]
+        assert main.get_legend() is None and len(figure.legends) == 1, name
+        legend_box = figure.legends[0].get_window_extent(renderer)
+        assert not legend_box.overlaps(main.get_window_extent(renderer)), name
 
 
-def test_a_variant_that_differs_changes_the_figure(tmp_path):
-    one = write_comparison_figures([("a", made_up_trace(0.5))], tmp_path / "one")
-    two = write_comparison_figures([("a", made_up_trace(0.5)), ("b", made_up_trace(0.1))], tmp_path / "two")
-    for a, b in zip(one, two, strict=True):
-        assert a.read_bytes() != b.read_bytes()
+def test_labels_come_from_the_variant_not_the_slug(drawn):
+    _, figures = drawn
+    variants = table1()
+    assert variant_label(variants[1][1].scenario) == "adaptive, μ = 0.1, g_init = 40"
+    assert variant_label(variants[4][1].scenario) == "constant, g_init = 30"
+    legend = legend_texts(figures["compare_error_x.png"])
+    assert legend == ["adaptive, μ = 0.1", "adaptive, μ = 0.3", "constant", "g_init = 30", "g_init = 40"]
+    assert figures["compare_error_x.png"].axes[0].get_title() == "x error by controller, μ and g_init"
+    every = " ".join(t.get_text() for f in figures.values() for t in texts(f))
+    assert "__" not in every and "comparison" not in every
+    assert figures["compare_gain.png"].axes[0].get_ylabel() == "g (1/m²)"
+    assert figures["gain.png"].axes[0].get_ylabel() == "g (1/m²)"
 
 
-@pytest.mark.parametrize(
-    "writer", [write_figures, lambda trace, out: write_comparison_figures([("x", trace)], out)]
-)
-def test_figures_replace_older_files(tmp_path, writer):
+def test_comparisons_colour_by_one_factor_and_dash_by_another(drawn):
+    _, figures = drawn
+    lines = figures["compare_error_x.png"].axes[0].get_lines()
+    lines = [line for line in lines if line.get_marker() != "None"]
+    assert len(lines) == 6  # the curves (the zero line has no marker)
+    by = {slug: line for (slug, _), line in zip(table1(), lines, strict=True)}
+    style = {slug: (line.get_color(), line.get_linestyle(), line.get_marker()) for slug, line in by.items()}
+    assert len(set(style.values())) == 6  # coincident curves stay distinguishable
+    a30, a40 = style["circle_adaptive__mu=0.1__g_init=30"], style["circle_adaptive__mu=0.1__g_init=40"]
+    c30 = style["circle_constant__g_init=30"]
+    assert a30[0] == a40[0] and a30[1] != a40[1]  # same controller: same colour, g_init: other dash
+    assert a30[1] == c30[1] and a30[0] != c30[0]
+    markers = {slug: line.get_markevery() for slug, line in by.items()}
+    assert len(set(markers.values())) == 6  # markers staggered, so none sits on another
+
+
+def test_robots_of_a_run_differ_in_dash_and_marker_not_only_colour(drawn):
+    _, figures = drawn
+    lines = figures["gain.png"].axes[0].get_lines()
+    assert lines[0].get_linestyle() != lines[1].get_linestyle()
+    assert lines[0].get_marker() != lines[1].get_marker()
+    assert legend_texts(figures["gain.png"]) == ["a", "b"]
+    assert legend_texts(figures["trajectory.png"]) == ["reference", "a", "b", "believed"]
+
+
+def test_the_reference_is_drawn_under_and_over_the_paths(drawn):
+    _, figures = drawn
+    ax = figures["trajectory.png"].axes[0]
+    circle = np.cos(np.arange(300) * 0.1)
+    reference = [line.get_zorder() for line in ax.get_lines() if np.allclose(line.get_xdata(), circle)]
+    paths = [line.get_zorder() for line in ax.get_lines() if line.get_linestyle() == "-" and
+             len(line.get_xdata()) == 300 and not np.allclose(line.get_xdata(), circle)]  # fmt: skip
+    assert len(reference) == 2 and paths
+    assert min(reference) < min(paths) and max(reference) > max(paths)
+
+
+def test_disturbances_are_shaded_and_named_on_time_plots(drawn):
+    _, figures = drawn
+    figure = figures["error_y.png"]
+    ax = figure.axes[0]
+    spans = [p for p in ax.patches if p.get_alpha() == pytest.approx(0.15)]
+    assert len(spans) == 1  # robots a and b share the force's window
+    assert (spans[0].get_x(), spans[0].get_width()) == pytest.approx((18.0, 3.0))
+    assert any(list(line.get_xdata()) == [8.0, 8.0] for line in ax.get_lines())
+    names = [t.get_text() for t in texts(figure)]
+    assert "push 4.2 N s" in names and "force 13 N" in names
+    assert "link 0.2 s" not in names  # acting the whole run: nothing to mark
+
+
+def test_an_inset_zooms_on_the_first_seconds_only_when_the_rest_is_flat(drawn):
+    _, figures = drawn
+    children = figures["error_y.png"].axes[0].child_axes  # the inset and the disturbances' top axis
+    assert [a.get_xlim()[1] < 3.0 for a in children].count(True) == 1
+    t = np.arange(300) * 0.1
+    assert zoom_end([(t, np.exp(-3 * t))]) == pytest.approx(1.5 * 1.0, abs=0.2)
+    assert zoom_end([(t, np.sin(t))]) is None  # the action spans the whole plot
+    assert zoom_end([(t[:1], t[:1])]) is None
+
+
+@pytest.mark.parametrize("ticks", [0, 1])
+def test_a_run_that_diverged_at_t_0_still_gets_its_figures(tmp_path, ticks):
+    trace = made_up_trace(0.5, robots=("a", "b"), estimator=True, seconds=ticks / 10)
+    trace = Trace(trace.scenario, trace.robots, trace.events, "robot 'a' left the bounds at t = 0.00 s")
+    assert all(len(r.data) == ticks for r in trace.robots)
+    assert_files(write_figures(trace, tmp_path / "run"), tmp_path / "run", NAMES)
+    if ticks == 0:
+        paths = write_comparison_figures([("x", trace), ("y", made_up_trace(0.2))], tmp_path / "cmp")
+        assert_files(paths, tmp_path / "cmp", [f"compare_{n}" for n in NAMES])
+
+
+def test_figures_are_reproducible_and_replace_older_files(drawn, tmp_path):
+    paths, _ = drawn
     (tmp_path / "gain.png").write_bytes(b"old")
-    (tmp_path / "compare_gain.png").write_bytes(b"old")
-    for path in writer(made_up_trace(0.5), tmp_path):
-        assert path.read_bytes()[:8] == PNG_SIGNATURE
+    run = made_up_trace(0.5, robots=("a", "b"), estimator=True, seconds=30, events=EVENTS)
+    again = write_figures(run, tmp_path)
+    assert [p.read_bytes() for p in again] == [p.read_bytes() for p in paths[:10]]

@@ -1,81 +1,165 @@
-"""Paper-style figures of a Trace, as PNG files (matplotlib, Agg canvas: headless, no pyplot state).
+"""Paper-style figures of a Trace, each as a vector PDF beside a 300-dpi PNG, one column wide.
 
-Per run (`write_figures`), every robot overlaid in its colour:
-- error_x.png, error_y.png, error_theta.png: reference minus truth in the world frame against time
-  (m, m, rad wrapped to [-pi, pi)), as the paper's Figs 7, 8, 11, 12;
-- trajectory.png: the true path (solid) against the reference (dashed) in the plane, equal scales,
-  plus the believed path (dotted) of robots with an estimator, as Figs 9, 13;
-- gain.png: the gain g used for each command against time, as Figs 10, 14.
+Per run (`write_figures`), every robot in its scenario colour with its own dash pattern and markers:
+- error_x, error_y, error_theta: reference minus truth in the world frame against time (m, m, rad
+  wrapped to [-pi, pi)), as the paper's Figs 7, 8, 11, 12;
+- trajectory: the true path against the reference in the plane, equal scales, plus the believed path
+  (dotted) of robots with an estimator, as Figs 9, 13;
+- gain: the gain g (1/m², eq 15) used for each command against time, as Figs 10, 14.
+Time plots shade disturbance windows and, when the action is over within the first seconds, add an
+inset of them. Legends sit below the axes.
 
-Across runs (`write_comparison_figures`), the same kinds with `compare_` prefixed to the file names,
-every variant overlaid and labelled, so the cases of the paper's Table 1 read at a glance.
+Across runs (`write_comparison_figures`), the same kinds with `compare_` prefixed to the file names:
+every variant's curves coloured by one factor (e.g. the controller) and dashed by another (e.g.
+g_init), with markers that differ, so coincident curves (the Table 1 cases) stay visible.
 Every file is written to a temporary name and renamed when complete.
 """
 
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
-from runner.results import write_atomically
+from runner.figures import labels
+from runner.figures.marks import Window, add_inset, disturbance_windows, draw_windows, zoom_end
+from runner.figures.style import FILLS, LINESTYLES, MARKERS, PALETTE, save
 from runner.trace.derived import has_estimator, robot_colors, robot_specs, tracking_errors
 from runner.trace.record import RobotTrace, Trace
 
-#: The figures, in file order: kind -> y label of the time plots (the trajectory is x against y).
+#: The figures, in file order: kind -> (quantity named in titles, y label; the trajectory is x against y).
 KINDS = {
-    "error_x": "x error (m)",
-    "error_y": "y error (m)",
-    "error_theta": "heading error (rad)",
-    "trajectory": "y (m)",
-    "gain": "g",
+    "error_x": ("x error", "x error (m)"),
+    "error_y": ("y error", "y error (m)"),
+    "error_theta": ("heading error", "heading error (rad)"),
+    "trajectory": ("trajectory", "y (m)"),
+    "gain": ("gain", "g (1/m²)"),
 }
-FIGURE_SIZE = (6.4, 4.0)  # inches
-DPI = 120
+MARKS_PER_CURVE = 6  # markers along each curve
 
-# One curve of a figure: its label, colour, the robot's record and its scenario dict.
-Curve = tuple[str, tuple, RobotTrace, dict]
+
+@dataclass(frozen=True)
+class Curve:
+    """One robot's record as drawn: colour, dash pattern, marker shape and fill, and its stagger slot."""
+
+    robot: RobotTrace
+    spec: dict
+    color: str | tuple
+    linestyle: str
+    marker: str
+    fill: str
+    slot: float  # 0..1: where along the curve its markers start, so coincident curves' markers interleave
+
+    def handle(self) -> dict:
+        """A legend handle's style: this curve's."""
+        return dict(color=self.color, linestyle=self.linestyle, marker=self.marker, fillstyle=self.fill)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What every figure of one set shares: curves, legend entries, title text and disturbances."""
+
+    curves: list[Curve]
+    legend: list[tuple[dict, str]]  # (Line2D style, text) of each entry
+    title: str  # "{quantity}" is replaced by each figure's quantity
+    windows: list[Window]
 
 
 def write_figures(trace: Trace, out_dir: str | Path) -> list[Path]:
-    """Write this run's figures into `out_dir`; returns their paths in a fixed order."""
-    multi = len(trace.robots) > 1
+    """Write this run's figures (PDF and PNG) into `out_dir`; returns their paths in a fixed order."""
+    n = len(trace.robots)
+    looks = zip(trace.robots, robot_specs(trace), robot_colors(trace), strict=True)
     curves = [
-        (robot.name if multi else "actual", color, robot, spec)
-        for robot, color, spec in zip(trace.robots, robot_colors(trace), robot_specs(trace), strict=True)
+        Curve(robot, spec, color, LINESTYLES[i % len(LINESTYLES)], MARKERS[i % len(MARKERS)], FILLS[0], i / n)
+        for i, (robot, spec, color) in enumerate(looks)
     ]
-    return _write_all(curves, Path(out_dir), prefix="", title=trace.scenario.get("name", ""))
+    legend = [(c.handle(), c.robot.name) for c in curves] if n > 1 else []
+    title = f"{{quantity}}: {labels.base_name(trace.scenario)}"
+    if trace.scenario.get("variant"):
+        title += f"\n{labels.variant_label(trace.scenario)}"
+    plan = Plan(curves, legend, title, _windows([trace], curves))
+    return _write_all(plan, Path(out_dir), prefix="")
 
 
 def write_comparison_figures(labelled_traces: list[tuple[str, Trace]], out_dir: str | Path) -> list[Path]:
-    """Write one figure per kind with every (label, trace) overlaid into `out_dir`; returns the paths.
+    """Write one figure per kind (PDF and PNG) with every trace's robots overlaid; returns the paths.
 
-    Variants take the default colour cycle in order; a trace with several robots gives one curve per
-    robot, labelled `label/robot`.
+    Curves are named by their variants' factors (controller mode, matrix values, robot when a trace
+    has several); where those do not tell the traces apart, by the labels given.
     """
+    entries = [
+        (label, trace, robot, spec)
+        for label, trace in labelled_traces
+        for robot, spec in zip(trace.robots, robot_specs(trace), strict=True)
+    ]
+    curves, legend, compared = _styled(entries, _varying(_names(entries)))
+    title = "{quantity} by " + " and ".join(filter(None, (", ".join(compared[:-1]), compared[-1])))
+    plan = Plan(curves, legend, title, _windows([trace for _, trace, _, _ in entries], curves))
+    return _write_all(plan, Path(out_dir), prefix="compare_")
+
+
+def _names(entries) -> list[dict[str, str]]:
+    """Each curve's factors; the labels given (and robot names) where factors do not tell curves apart."""
+    found = [labels.factors(t.scenario, r.name if len(t.robots) > 1 else None) for _, t, r, _ in entries]
+    if len({tuple(f.items()) for f in found}) == len(found):
+        return found
+    robots = [{"robot": r.name} if len(t.robots) > 1 else {} for _, t, r, _ in entries]
+    return [{"variant": e[0]} | robot for e, robot in zip(entries, robots, strict=True)]
+
+
+def _varying(all_factors: list[dict[str, str]]) -> list[dict[str, str]]:
+    """Each curve's factors without those that have one value across all curves (at least one kept)."""
+    keys = list(dict.fromkeys(k for f in all_factors for k in f))
+    varying = [k for k in keys if len({f.get(k) for f in all_factors}) > 1] or keys[:1]
+    return [{k: f[k] for k in varying if k in f} for f in all_factors]
+
+
+def _styled(entries, named: list[dict[str, str]]) -> tuple[list[Curve], list[tuple[dict, str]], list[str]]:
+    """Curves coloured by the leading factors and dashed by the last factor all curves share (2-4
+    values); with a single factor, every curve its own colour, dash and marker."""
+    keys = list(dict.fromkeys(k for f in named for k in f))
+    levels = {k: {f.get(k) for f in named} for k in keys}
+    shared = [k for k in keys if None not in levels[k] and 2 <= len(levels[k]) <= len(LINESTYLES)]
+    dash_key = shared[-1] if len(keys) > 1 and shared else None
+    colour_names = [labels.join({k: v for k, v in f.items() if k != dash_key}) for f in named]
+    colour_levels = list(dict.fromkeys(colour_names))
+    dash_levels = list(dict.fromkeys(f[dash_key] for f in named)) if dash_key else []
     curves = []
-    for label, trace in labelled_traces:
-        for robot, spec in zip(trace.robots, robot_specs(trace), strict=True):
-            name = f"{label}/{robot.name}" if len(trace.robots) > 1 else label
-            curves.append((name, f"C{len(curves) % 10}", robot, spec))
-    return _write_all(curves, Path(out_dir), prefix="compare_", title="comparison")
+    for i, ((_, _, robot, spec), f, colour) in enumerate(zip(entries, named, colour_names, strict=True)):
+        ci = colour_levels.index(colour)
+        di = dash_levels.index(f[dash_key]) if dash_key else i
+        curves.append(Curve(robot, spec, PALETTE[ci % len(PALETTE)], LINESTYLES[di % len(LINESTYLES)],
+                            MARKERS[ci % len(MARKERS)], FILLS[di % len(FILLS)] if dash_key else FILLS[0],
+                            i / len(entries)))  # fmt: skip
+    if dash_key is None:
+        return curves, [(c.handle(), name) for c, name in zip(curves, colour_names, strict=True)], keys
+    first = {name: curves[colour_names.index(name)] for name in colour_levels}
+    legend = [({"color": c.color, "marker": c.marker}, name) for name, c in first.items()]
+    for di, level in enumerate(dash_levels):
+        style = {"color": "0.3", "linestyle": LINESTYLES[di], "marker": "o", "fillstyle": FILLS[di]}
+        legend.append((style, labels.join({dash_key: level})))
+    return curves, legend, [k for k in keys if k != dash_key] + [dash_key]
 
 
-def _write_all(curves: list[Curve], out_dir: Path, prefix: str, title: str) -> list[Path]:
+def _windows(traces: list[Trace], curves: list[Curve]) -> list[Window]:
+    times = [c.robot["t"] for c in curves if len(c.robot["t"])]
+    if not times:
+        return []
+    t0, t_end = min(float(t[0]) for t in times), max(float(t[-1]) for t in times)
+    return disturbance_windows([e for trace in traces for e in trace.events], t0, t_end)
+
+
+def _write_all(plan: Plan, out_dir: Path, prefix: str) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    for kind, ylabel in KINDS.items():
-        if kind == "trajectory":
-            draw = functools.partial(_trajectory_plot, curves=curves, title=title)
-        else:
-            draw = functools.partial(_time_plot, curves=curves, kind=kind, ylabel=ylabel, title=title)
-        paths.append(out_dir / f"{prefix}{kind}.png")
-        _save(paths[-1], draw)
+    for kind in KINDS:
+        draw = _trajectory_figure if kind == "trajectory" else functools.partial(_time_figure, kind=kind)
+        paths += save(out_dir / f"{prefix}{kind}", functools.partial(draw, plan=plan))
     return paths
 
 
@@ -86,49 +170,74 @@ def _series(robot: RobotTrace, kind: str) -> np.ndarray:
     return tracking_errors(robot)[kind.removeprefix("error_")]
 
 
-def _time_plot(ax: Axes, curves: list[Curve], kind: str, ylabel: str, title: str) -> None:
-    for label, color, robot, _ in curves:
-        ax.plot(robot["t"], _series(robot, kind), color=color, label=label, linewidth=1.2)
+def _line(ax: Axes, curve: Curve, x: np.ndarray, y: np.ndarray, **style) -> None:
+    every = 1.0 / MARKS_PER_CURVE  # of the axes diagonal, along the line as drawn
+    ax.plot(x, y, color=curve.color, linestyle=curve.linestyle, marker=curve.marker, fillstyle=curve.fill,
+            markevery=(curve.slot * every, every), **style)  # fmt: skip
+
+
+def _time_figure(figure: Figure, plan: Plan, kind: str) -> None:
+    quantity, ylabel = KINDS[kind]
+    ax = figure.add_subplot()
+    series = [(c.robot["t"], _series(c.robot, kind)) for c in plan.curves]
+    for curve, (t, y) in zip(plan.curves, series, strict=True):
+        _line(ax, curve, t, y, zorder=2)
     if kind != "gain":
-        ax.axhline(0.0, color="0.6", linewidth=0.8)
-    ax.set(xlabel="time (s)", ylabel=ylabel, title=f"{title}: {ylabel}")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
+        ax.axhline(0.0, color="0.5", linewidth=0.6, zorder=1)
+    ax.set(xlabel="time (s)", ylabel=ylabel, title=plan.title.format(quantity=quantity))
+    ax.grid(True)
+    ticks = [t for t, _ in series if len(t)]
+    if ticks and max(t[-1] for t in ticks) > min(t[0] for t in ticks):
+        ax.set_xlim(min(t[0] for t in ticks), max(t[-1] for t in ticks))
+    draw_windows(ax, plan.windows)
+    t_zoom = zoom_end(series)
+    inset = None if t_zoom is None else add_inset(ax, series)
+    if inset is not None:
+        for curve, (t, y) in zip(plan.curves, series, strict=True):
+            early = t <= t_zoom
+            _line(inset, curve, t[early], y[early])
+        inset.set_xlim(min(t[0] for t in ticks), t_zoom)
+        ax.indicate_inset_zoom(inset, edgecolor="0.4", alpha=0.8)
+    _legend(figure, plan.legend)
 
 
-def _trajectory_plot(ax: Axes, curves: list[Curve], title: str) -> None:
-    references = []
-    for label, color, robot, spec in curves:
-        reference = np.stack([robot["x_ref"], robot["y_ref"]])
+def _trajectory_figure(figure: Figure, plan: Plan) -> None:
+    ax = figure.add_subplot()
+    references: list[np.ndarray] = []
+    for curve in plan.curves:
+        reference = np.stack([curve.robot["x_ref"], curve.robot["y_ref"]])
         if not any(r.shape == reference.shape and np.allclose(r, reference) for r in references):
             references.append(reference)
-            ax.plot(
-                *reference,
-                color="0.35",
-                linestyle="--",
-                linewidth=1.0,
-                label=None if references[1:] else "reference",
-            )
-        ax.plot(robot["x"], robot["y"], color=color, linewidth=1.4, label=label)
-        if has_estimator(spec):
-            ax.plot(
-                robot["x_est"],
-                robot["y_est"],
-                color=color,
-                linestyle=":",
-                linewidth=1.0,
-                label=f"{label} (believed)",
-            )
-        ax.plot(robot["x"][0], robot["y"][0], "o", color=color, markersize=4)
-    ax.set(xlabel="x (m)", ylabel="y (m)", title=f"{title}: trajectory")
+    band = dash = None
+    for reference in references:  # a light band under the paths and a fine dark dash over them
+        (band,) = ax.plot(*reference, color="0.82", linewidth=3.5, solid_capstyle="round", zorder=1)
+        (dash,) = ax.plot(*reference, color="0.1", linewidth=0.6, linestyle=(0, (3, 2)), zorder=4)
+    believed = False
+    for curve in plan.curves:
+        robot = curve.robot
+        _line(ax, curve, robot["x"], robot["y"], zorder=3)
+        if has_estimator(curve.spec):
+            believed = True
+            ax.plot(robot["x_est"], robot["y_est"], color=curve.color, linestyle=":", linewidth=0.8, zorder=2)
+        if len(robot["t"]):
+            ax.plot(robot["x"][0], robot["y"][0], "o", color=curve.color, markersize=3, zorder=5)
+    ax.set(xlabel="x (m)", ylabel="y (m)", title=plan.title.format(quantity="trajectory"))
     ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
+    ax.grid(True)
+    entries: list = [((band, dash), "reference")] if band is not None else []
+    entries += plan.legend or [(c.handle(), "actual") for c in plan.curves[:1]]
+    if believed:
+        entries.append(({"color": "0.3", "linestyle": ":"}, "believed"))
+    _legend(figure, entries)
 
 
-def _save(path: Path, draw: Callable[[Axes], None]) -> None:
-    """Draw one figure with `draw(axes)` and write it as PNG to `path`, atomically."""
-    figure = Figure(figsize=FIGURE_SIZE, dpi=DPI, layout="constrained")
-    FigureCanvasAgg(figure)
-    draw(figure.add_subplot())
-    write_atomically(path, lambda tmp: figure.savefig(tmp, format="png", metadata={"Software": None}))
+def _legend(figure: Figure, entries: list) -> None:
+    """The legend below the axes, in as many columns as fit a column's width; an entry's handle is
+    an artist (or a tuple of them) or the style of a Line2D."""
+    if not entries:
+        return
+    widest = max(len(text) for _, text in entries)
+    columns = max(1, min(len(entries), int(3.3 // (0.062 * widest + 0.45))))
+    handles = [Line2D([], [], **h) if isinstance(h, dict) else h for h, _ in entries]
+    texts = [text for _, text in entries]
+    figure.legend(handles, texts, loc="outside lower center", ncols=columns)
