@@ -4,6 +4,7 @@
     runner bless PATH... [options]   ... and write their metrics as baselines/<name>.json
     runner check PATH... [options]   ... and compare their metrics with those baselines
     runner render DIR...             re-render the video of results folders from their trace
+    runner report DIR... [--out D]   write the HTML report of results folders again (D/index.html)
     runner lint PATH...              validate without running
     runner schema                    print the scenario JSON Schema
 
@@ -29,7 +30,7 @@ from runner.progress import bar
 from runner.scenario.schema import json_schema, load_scenarios
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
-COMMANDS = ("run", "bless", "check", "render", "lint", "schema")
+COMMANDS = ("run", "bless", "check", "render", "report", "lint", "schema")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -66,6 +67,12 @@ def _parser() -> argparse.ArgumentParser:
     render = commands.add_parser("render", help="re-render the video of results folders from their trace.npz")
     render.add_argument("folders", nargs="+", type=Path, metavar="DIR", help="videos/<name>/ folders")
     _video_options(render, switch=False)
+    report = commands.add_parser("report", help="write the HTML report of results folders (again)")
+    report.add_argument(
+        "folders", nargs="+", type=Path, metavar="DIR",
+        help="a batch's --out folder (its recorded verdict), results folders, or folders of them",
+    )  # fmt: skip
+    report.add_argument("--out", type=Path, help="report folder (default: DIR/report of the first DIR)")
     lint = commands.add_parser("lint", help="validate scenario files without running them")
     lint.add_argument("paths", nargs="+", metavar="PATH")
     lint.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
@@ -126,6 +133,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_OK
     if args.command == "render":
         return _render(args)
+    if args.command == "report":
+        return _report(args)
     overrides = list(args.overrides)
     if args.command != "lint":
         overrides += _video_overrides(args) + (["figures=false"] if args.no_figures else [])
@@ -186,6 +195,7 @@ def _batch(args, scenarios) -> int:
         write_report(args.json, json.dumps({"rows": report, "problems": problems}, indent=2) + "\n")
     if args.markdown:
         write_report(args.markdown, markdown(report))
+    _html_report(args.out / "report", report, comparisons, outcomes)
     if any(o.invalid for o in outcomes):
         return EXIT_INVALID
     return EXIT_FAILED if problems or any(r["status"] != "passed" for r in report) else EXIT_OK
@@ -208,6 +218,34 @@ def _render(args) -> int:
             print(f"{folder}: cannot render: {exc}", file=sys.stderr)
             status = EXIT_INVALID
     return status
+
+
+def _html_report(report_dir: Path, report: list[dict], comparisons: dict, outcomes: list) -> None:
+    """After a batch: the HTML report of its rows, with their baselines, beside the results."""
+    from runner.report.html import folders_of, with_baselines, write_html_report
+
+    page = write_html_report(report_dir, with_baselines(report, comparisons), folders_of(outcomes))
+    print(f"report -> {page}")
+
+
+def _report(args) -> int:
+    """`runner report DIR...`: the HTML report again, from the verdict a batch recorded or the folders."""
+    from runner.report.html import read_results, write_html_report
+
+    missing = [folder for folder in args.folders if not folder.is_dir()]
+    for folder in missing:
+        print(f"{folder}: no such folder", file=sys.stderr)
+    try:
+        rows, folders = read_results([folder for folder in args.folders if folder.is_dir()])
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"cannot read the results: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    if not rows:
+        print("no results folders found (folders with metrics.json, or a batch's --out)", file=sys.stderr)
+        return EXIT_INVALID
+    page = write_html_report(args.out or args.folders[0] / "report", rows, folders)
+    print(f"report -> {page}")
+    return EXIT_INVALID if missing else EXIT_OK
 
 
 def _job_line(result) -> str:

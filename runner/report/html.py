@@ -1,0 +1,369 @@
+"""The HTML report: one page, `report/index.html`, beside the results folders it shows.
+
+It formats verdict rows (as `runner.report.formats.rows()` gives them: scenario, variant, robot,
+seeds, metrics, status, reasons, wall_time; optionally `missing_baseline` and `baseline`, a list of
+{metric, statistic, baseline, now, allowed, passed}) and reads, per scenario, its results folder:
+video (with a poster frame), figures, metrics.json (units and meanings from the metric registry)
+and the disturbance events of trace.npz. Nothing is decided here.
+
+Self-contained: inline CSS, no script, no network; every link is relative (file:// and a static
+server both work) and every text is HTML-escaped. The rows and folders are kept in
+`report/rows.json`, so `runner report` can render the page again later.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import html
+import json
+import os
+import subprocess
+from pathlib import Path
+from urllib.parse import quote
+
+import numpy as np
+import yaml
+
+from runner.analysis.registry import METRICS, ROBOT_METRICS
+from runner.figures import NAMES as FIGURES
+from runner.figures.labels import join, variant_factors, variant_label
+from runner.report.formats import KEY_METRICS
+from runner.results import write_atomically
+
+ROWS_FILE = "rows.json"
+NOT_JUDGED = "not judged"  # a folder shown without a recorded verdict
+STATUS_CLASS = {"passed": "pass", "failed": "fail", "regression": "regr", "error": "err", NOT_JUDGED: "none"}
+
+CSS = """
+body{font:15px/1.45 system-ui,sans-serif;margin:0 auto;max-width:1180px;padding:0 16px 48px;color:#222}
+h1{font-size:1.5em}h2{font-size:1.25em;margin-top:2.2em;border-top:1px solid #ccc;padding-top:.8em}
+h3{font-size:1.05em;margin:1.2em 0 .4em}
+.scroll{overflow-x:auto}table{border-collapse:collapse;font-size:.9em}
+th,td{padding:3px 8px;border-bottom:1px solid #e3e3e3;text-align:left;vertical-align:top}
+td.n{text-align:right;font-variant-numeric:tabular-nums}th{background:#f4f4f4}
+.badge{display:inline-block;padding:0 7px;border-radius:9px;font-weight:600;font-size:.85em}
+.pass{background:#d9f2dd;color:#11621f}.fail{background:#fbdada;color:#8f1010}
+.regr{background:#fde7c8;color:#7a4300}.err{background:#e8d6f5;color:#53137a}.none{background:#eee;color:#444}
+.reasons td{border-bottom:1px solid #ccc;padding-top:0}.reasons ul{margin:0 0 4px;padding-left:20px}
+.bad{color:#8f1010;font-weight:600}.muted{color:#666}
+.media{display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start}
+video{max-width:100%;height:auto;background:#000}
+.figs{display:grid;grid-template-columns:repeat(auto-fill,minmax(300px,1fr));gap:10px}
+figure{margin:0}figure img{width:100%;height:auto;border:1px solid #ddd}
+figcaption{font-size:.85em;color:#555}
+"""
+
+
+def write_html_report(report_dir: Path, report_rows: list[dict], folders: dict[str, Path | None]) -> Path:
+    """Write `report_dir`/index.html (and rows.json, poster frames) for these rows; returns the page.
+
+    `folders` maps each row's scenario to its results folder (None: nothing was written).
+    """
+    report_dir = Path(report_dir)
+    (report_dir / "media").mkdir(parents=True, exist_ok=True)
+    relative = {scenario: _rel(f, report_dir) if f else None for scenario, f in folders.items()}
+    kept = {"rows": report_rows, "folders": relative}
+    _write(report_dir / ROWS_FILE, json.dumps(kept, indent=2, default=str) + "\n")
+    scenarios = list(dict.fromkeys(r["scenario"] for r in report_rows))
+    parts = [_verdict_table(report_rows, scenarios)]
+    for index, scenario in enumerate(scenarios):
+        folder = folders.get(scenario)
+        parts.append(_scenario_section(index, scenario, Path(folder) if folder else None, report_dir))
+    roots = dict.fromkeys(Path(f).parent for f in folders.values() if f)
+    parts += [_comparisons(root, report_dir) for root in roots]
+    page = report_dir / "index.html"
+    _write(page, _page("".join(parts), report_rows))
+    return page
+
+
+def with_baselines(report_rows: list[dict], comparisons: dict[str, list]) -> list[dict]:
+    """The rows, each with `baseline`: its robot's comparisons against the baseline, as dicts."""
+    out = []
+    for row in report_rows:
+        mine = [c for c in comparisons.get(row["scenario"], []) if c.robot in (row["robot"], None)]
+        out.append({**row, "baseline": [dataclasses.asdict(c) for c in mine]})
+    return out
+
+
+def folders_of(outcomes) -> dict[str, Path | None]:
+    """Each outcome's results folder shown in the report: its first written seed's."""
+    return {o.name: next((Path(r.out_dir) for r in o.results if r.out_dir), None) for o in outcomes}
+
+
+def read_results(dirs: list[Path]) -> tuple[list[dict], dict[str, Path | None]]:
+    """Rows and folders for `runner report DIR...`: a DIR holding report/rows.json gives its recorded
+    verdict; a results folder (with metrics.json), or a folder of them, is shown as not judged."""
+    rows: list[dict] = []
+    folders: dict[str, Path | None] = {}
+    for directory in map(Path, dirs):
+        kept = directory / "report" / ROWS_FILE
+        if kept.is_file():
+            content = json.loads(kept.read_text(encoding="utf-8"))
+            rows += content["rows"]
+            for scenario, rel in content["folders"].items():
+                folders[scenario] = None if rel is None else (kept.parent / rel).resolve()
+            continue
+        candidates = [directory] if (directory / "metrics.json").is_file() else sorted(directory.iterdir())
+        for folder in (c for c in candidates if (c / "metrics.json").is_file()):
+            metrics = json.loads((folder / "metrics.json").read_text(encoding="utf-8"))
+            rows += _unjudged_rows(folder, metrics)
+            folders[metrics["scenario"]] = folder.resolve()
+    return rows, folders
+
+
+def _unjudged_rows(folder: Path, metrics: dict) -> list[dict]:
+    variant = _scenario_dict(folder).get("variant") or {}
+    reasons = [f"run: {metrics['failure']}"] if metrics.get("failure") else []
+    return [
+        {"scenario": metrics["scenario"], "variant": variant, "robot": robot, "seeds": 1,
+         "metrics": {m: values.get(m) for _, m, _, _ in KEY_METRICS}, "status": NOT_JUDGED,
+         "reasons": reasons, "wall_time": 0.0}
+        for robot, values in metrics["robots"].items()
+    ]  # fmt: skip
+
+
+def _page(body: str, report_rows: list[dict]) -> str:
+    counts: dict[str, int] = {}
+    for row in report_rows:
+        counts[_status(row)] = counts.get(_status(row), 0) + 1
+    summary = ", ".join(f"{n} {s}" for s, n in counts.items()) or "no rows"
+    return (
+        '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f"<title>runner report</title><style>{CSS}</style></head><body>"
+        f"<h1>runner report</h1><p>{_e(summary)}</p>{body}</body></html>\n"
+    )
+
+
+def _status(row: dict) -> str:
+    """The row's status; a failure whose every reason is a regression shows as one."""
+    reasons = row.get("reasons") or []
+    if row["status"] == "failed" and reasons and all(r.startswith("regression: ") for r in reasons):
+        return "regression"
+    return row["status"]
+
+
+def _verdict_table(report_rows: list[dict], scenarios: list[str]) -> str:
+    head = ["scenario", "variant", "robot", "seeds", *(h for h, _, _, _ in KEY_METRICS), "status"]
+    lines = []
+    for row in report_rows:
+        status = _status(row)
+        anchor = f"s{scenarios.index(row['scenario'])}"
+        lines.append(
+            [f'<a href="#{anchor}">{_e(row["scenario"])}</a>',
+             _e(join(variant_factors(row.get("variant") or {}))), _e(row["robot"]),
+             _Num(_e(row.get("seeds", ""))),
+             *(_num(row["metrics"].get(m), scale) for _, m, scale, _ in KEY_METRICS),
+             f'<span class="badge {STATUS_CLASS.get(status, "none")}">{_e(status)}</span>']
+        )  # fmt: skip
+        details = _reasons(row) + _baseline(row)
+        if details:
+            lines.append(_Wide(details))
+    return f"<h2>Verdict</h2>{_table(head, lines)}"
+
+
+def _reasons(row: dict) -> str:
+    lines = list(row.get("reasons") or [])
+    if row.get("missing_baseline"):
+        lines.append("no baseline (make one with: runner bless)")
+    return "<ul>" + "".join(f"<li>{_e(line)}</li>" for line in lines) + "</ul>" if lines else ""
+
+
+def _baseline(row: dict) -> str:
+    """Baseline against now, one line per compared statistic, regressions first and open."""
+    comparisons = sorted(row.get("baseline") or [], key=lambda c: bool(c["passed"]))
+    if not comparisons:
+        return ""
+    failed = sum(not c["passed"] for c in comparisons)
+    head = ["metric", "statistic", "baseline", "now", "allowed", "unit", "verdict"]
+    lines = [
+        [_e(c["metric"]), _e(c["statistic"]), _num(c["baseline"]), _num(c["now"]), _e(c["allowed"]),
+         _e(_unit(c["metric"])), "ok" if c["passed"] else '<span class="bad">regression</span>']
+        for c in comparisons
+    ]  # fmt: skip
+    summary = f"baseline vs now: {len(comparisons)} compared, {failed} regressed"
+    return f"<details{' open' if failed else ''}><summary>{summary}</summary>{_table(head, lines)}</details>"
+
+
+def _scenario_section(index: int, scenario: str, folder: Path | None, report_dir: Path) -> str:
+    title = f'<h2 id="s{index}">{_e(scenario)}</h2>'
+    if folder is None or not (folder / "metrics.json").is_file():
+        return title + '<p class="muted">no results folder was written</p>'
+    metrics = json.loads((folder / "metrics.json").read_text(encoding="utf-8"))
+    spec = _scenario_dict(folder)
+    parts = [title, f"<p>{_e(variant_label(spec))}</p>" if spec.get("variant") else ""]
+    if metrics.get("failure"):
+        parts.append(f'<p class="bad">run ended early: {_e(metrics["failure"])}</p>')
+    link = f'<a href="{_href(folder, report_dir)}/">{_e(folder.name)}/</a>'
+    parts.append(f'<p class="muted">results: {link}</p>')
+    parts.append(_video(folder, report_dir, index))
+    figures = [f for f in (folder / f"{n}.png" for n in FIGURES) if f.is_file()]
+    parts.append(_figures(figures, report_dir))
+    parts.append(_metrics_table(metrics))
+    parts.append(_events_table(folder))
+    return "".join(parts)
+
+
+def _video(folder: Path, report_dir: Path, index: int) -> str:
+    info = _json(folder / "run.json").get("video")
+    if not info or not (folder / info["path"]).is_file():
+        return ""
+    video = folder / info["path"]
+    poster = report_dir / "media" / f"poster-{index}.jpg"
+    duration = info["frames"] / info["fps"]
+    if not _extract_poster(video, duration / 2, poster):
+        poster = folder / "trajectory.png"  # drawn from the figure when no frame could be read
+    width, height = info["size"]
+    poster_attr = f' poster="{_href(poster, report_dir)}"' if poster.is_file() else ""
+    attributes = f'width="{int(width)}" height="{int(height)}"{poster_attr} src="{_href(video, report_dir)}"'
+    return (
+        f'<h3>Video</h3><div class="media"><video controls muted playsinline preload="auto" {attributes}>'
+        "</video></div>"
+        f'<p class="muted">{info["frames"]} frames at {info["fps"]:g} fps ({duration:g} s), '
+        f"{int(width)}x{int(height)}</p>"
+    )
+
+
+def _extract_poster(video: Path, t: float, out: Path) -> bool:
+    """One frame of `video` at `t` s as a JPEG, with the ffmpeg bundled by imageio-ffmpeg."""
+    from imageio_ffmpeg import get_ffmpeg_exe
+
+    command = [get_ffmpeg_exe(), "-v", "error", "-y", "-ss", f"{t:.3f}", "-i", str(video),
+               "-frames:v", "1", "-q:v", "3", str(out)]  # fmt: skip
+    done = subprocess.run(command, capture_output=True, timeout=60, check=False)
+    return done.returncode == 0 and out.is_file() and out.stat().st_size > 0
+
+
+def _figures(figures: list[Path], report_dir: Path) -> str:
+    if not figures:
+        return ""
+    items = []
+    for png in figures:
+        pdf = png.with_suffix(".pdf")
+        link = f' (<a href="{_href(pdf, report_dir)}">PDF</a>)' if pdf.is_file() else ""
+        items.append(
+            f'<figure><img src="{_href(png, report_dir)}" alt="{_e(png.stem)}">'
+            f"<figcaption>{_e(png.stem)}{link}</figcaption></figure>"
+        )
+    return f'<h3>Figures</h3><div class="figs">{"".join(items)}</div>'
+
+
+def _comparisons(root: Path, report_dir: Path) -> str:
+    parts = []
+    for folder in sorted(p for p in root.glob("compare-*") if p.is_dir()):
+        figures = [f for f in (folder / f"compare_{n}.png" for n in FIGURES) if f.is_file()]
+        if figures:
+            group = folder.name.removeprefix("compare-")
+            parts.append(f"<h2>Comparison: {_e(group)}</h2>" + _figures(figures, report_dir))
+    return "".join(parts)
+
+
+def _metrics_table(metrics: dict) -> str:
+    robots = metrics.get("robots") or {}
+    if not robots:
+        return ""
+    head = ["metric", *robots, "unit", "meaning"]
+    names = list(ROBOT_METRICS) + (["min_robot_distance"] if len(robots) > 1 else [])
+    lines = [
+        [_e(m), *(_num(v.get(m) if m in ROBOT_METRICS else metrics.get(m)) for v in robots.values()),
+         _e(_unit(m)), _e(METRICS[m].description)]
+        for m in names
+    ]  # fmt: skip
+    out = f"<h3>Metrics</h3>{_table(head, lines)}"
+    after = [[_e(robot), _num(d.get("t")), _e(d.get("label", "")), _num(d.get("peak_position_error")),
+              _num(d.get("recovery_time"))]
+             for robot, v in robots.items() for d in v.get("disturbances") or []]  # fmt: skip
+    if after:
+        head = [
+            "robot",
+            "t (s)",
+            "disturbance",
+            *(f"{m} ({_unit(m)})" for m in ("peak_position_error", "recovery_time")),
+        ]
+        out += f"<h3>After each disturbance</h3>{_table(head, after)}"
+    return out
+
+
+def _events_table(folder: Path) -> str:
+    events = _events(folder / "trace.npz")
+    if not events:
+        return '<h3>Disturbance events</h3><p class="muted">none</p>'
+    head = ["t (s)", "robot", "kind", "phase", "label"]
+    lines = [
+        [_num(e.get("t")), *(_e(e.get(k, "")) for k in ("robot", "kind", "phase", "label"))] for e in events
+    ]
+    return f"<h3>Disturbance events</h3>{_table(head, lines)}"
+
+
+class _Num(str):
+    """A table cell (HTML) holding a number: right-aligned."""
+
+
+class _Wide(str):
+    """A table line (HTML) spanning every column: the reasons under a verdict."""
+
+
+def _table(head: list[str], lines: list) -> str:
+    """A scrolling table: `head` is plain text; each line is a list of HTML cells or a _Wide line."""
+    th = "".join(f"<th>{_e(h)}</th>" for h in head)
+    body = []
+    for line in lines:
+        if isinstance(line, _Wide):
+            body.append(f'<tr class="reasons"><td colspan="{len(head)}">{line}</td></tr>')
+        else:
+            cells = (f"<td{' class=n' if isinstance(c, _Num) else ''}>{c}</td>" for c in line)
+            body.append(f"<tr>{''.join(cells)}</tr>")
+    return f'<div class="scroll"><table><tr>{th}</tr>{"".join(body)}</table></div>'
+
+
+def _events(npz: Path) -> list[dict]:
+    """The events recorded in trace.npz (only its metadata is read); none if it cannot be read."""
+    try:
+        with np.load(npz) as content:
+            return list(json.loads(str(content["meta"])).get("events", []))
+    except (OSError, ValueError, KeyError):
+        return []
+
+
+def _scenario_dict(folder: Path) -> dict:
+    try:
+        return yaml.safe_load((folder / "scenario.resolved.yaml").read_text(encoding="utf-8")) or {}
+    except (OSError, yaml.YAMLError):
+        return {}
+
+
+def _json(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+def _unit(metric: str) -> str:
+    return METRICS[metric].unit if metric in METRICS else ""
+
+
+def _num(value, scale: float = 1.0) -> _Num:
+    """A number cell: 4 significant digits of value x scale; a dash for null."""
+    if value is None:
+        return _Num("–")
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return _Num(_e(value))
+    return _Num(str(value) if isinstance(value, int) and scale == 1.0 else f"{value * scale:.4g}")
+
+
+def _e(value) -> str:
+    return html.escape(str(value), quote=True)
+
+
+def _rel(path: Path, start: Path) -> str:
+    return Path(os.path.relpath(Path(path).resolve(), Path(start).resolve())).as_posix()
+
+
+def _href(path: Path, report_dir: Path) -> str:
+    """A relative URL from the page to `path`, percent-encoded and HTML-escaped."""
+    return _e(quote(_rel(path, report_dir)))
+
+
+def _write(path: Path, text: str) -> None:
+    write_atomically(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))

@@ -1,0 +1,275 @@
+"""The HTML report: written after every batch and by `runner report`, escaped, and loading in a real
+browser (headless Chromium over the DevTools pipe) from a static server and from file://."""
+
+from __future__ import annotations
+
+import fcntl
+import functools
+import html.parser
+import io
+import json
+import os
+import re
+import select
+import shutil
+import subprocess
+import threading
+from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from runner.cli import main
+from runner.report.html import write_html_report
+
+SCENARIO = """
+name: {name}
+duration: 2
+robot:
+  initial_pose: {{x: 1.3, y: 0.0, theta: 1.5707963}}
+path: {{type: circle, radius: 1.0, period: 20}}
+video: {{size: [160, 120], fps: 10}}
+"""
+HOSTILE = """x<script>alert("pwn")</script>&'"""
+HOSTILE_FOLDER = """x<script>"&'"""  # a file name cannot hold "/"
+
+
+@pytest.fixture(scope="module")
+def batch(tmp_path_factory):
+    """A tiny batch run through the CLI: a push (an event) and a criterion that fails."""
+    root = tmp_path_factory.mktemp("batch")
+    (root / "kick.yaml").write_text(
+        SCENARIO.format(name="kick") + "disturbances: [{type: push, at: 1.0, impulse: [1.0, 0.0, 0.0]}]\n"
+    )
+    strict = SCENARIO.format(name="strict") + "criteria: {rms_position_error: {max: 0.001}}\n"
+    (root / "strict.yaml").write_text(strict)
+    out = root / "out"
+    assert main([str(root / "kick.yaml"), str(root / "strict.yaml"), "--jobs", "2", "--out", str(out)]) == 1
+    return out
+
+
+def test_a_batch_writes_the_report_beside_its_results(batch):
+    page = (batch / "report" / "index.html").read_text(encoding="utf-8")
+    assert page.count("<video") == 2 and page.count("<img") == 10
+    assert "rms_position_error = " in page and "expected &lt;= 0.001" in page  # the reason line, escaped
+    assert "push 1 N s" in page  # the disturbance event
+    assert "RMS of the true position error against the reference" in page  # the registry's meaning
+    assert "<script" not in page and "http://" not in page and "https://" not in page
+    for link in re.findall(r'(?:src|href|poster)="([^"#]+)"', page):
+        assert not link.startswith("/")  # relative
+        assert (batch / "report" / link.replace("%3D", "=")).resolve().exists(), link
+    assert len(list((batch / "report" / "media").glob("poster-*.jpg"))) == 2
+
+
+def test_runner_report_renders_the_recorded_verdict_again_and_loose_folders_unjudged(batch, tmp_path):
+    assert main(["report", str(batch), "--out", str(tmp_path / "again")]) == 0
+    again = (tmp_path / "again" / "index.html").read_text(encoding="utf-8")
+    assert again.count("badge fail") == 1 and again.count("badge pass") == 1
+    assert "expected &lt;= 0.001" in again
+    assert main(["report", str(batch / "kick"), "--out", str(tmp_path / "loose")]) == 0
+    loose = (tmp_path / "loose" / "index.html").read_text(encoding="utf-8")
+    assert "not judged" in loose and "<video" in loose
+    assert main(["report", str(tmp_path / "nothing-here")]) == 2
+
+
+class _Attributes(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.tags: list[tuple[str, dict]] = []
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append((tag, dict(attrs)))
+
+
+def test_every_name_and_message_is_escaped(tmp_path):
+    folder = tmp_path / HOSTILE_FOLDER
+    folder.mkdir()
+    robot = {"rms_position_error": 0.1, "disturbances": [{"t": 1.0, "label": HOSTILE}]}
+    metrics = {"scenario": HOSTILE, "failure": HOSTILE, "robots": {HOSTILE: robot}}
+    (folder / "metrics.json").write_text(json.dumps(metrics))
+    scenario = {"name": HOSTILE, "variant": {HOSTILE: HOSTILE}}
+    (folder / "scenario.resolved.yaml").write_text(json.dumps(scenario))
+    (folder / "gain.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    meta = {"events": [{"t": 1.0, "robot": HOSTILE, "kind": HOSTILE, "phase": "start", "label": HOSTILE}]}
+    with open(folder / "trace.npz", "wb") as out:
+        np.savez(out, meta=np.array(json.dumps(meta)))
+    row = {"scenario": HOSTILE, "variant": {HOSTILE: HOSTILE}, "robot": HOSTILE, "seeds": 1, "metrics": {},
+           "status": "failed", "reasons": [HOSTILE], "wall_time": 0.0,
+           "baseline": [{"metric": HOSTILE, "statistic": HOSTILE, "baseline": 1.0, "now": 2.0,
+                         "allowed": HOSTILE, "passed": False}]}  # fmt: skip
+    page = write_html_report(tmp_path / "report", [row], {HOSTILE: folder}).read_text(encoding="utf-8")
+    assert "<script" not in page.lower()
+    assert page.count("x&lt;script&gt;alert(&quot;pwn&quot;)&lt;/script&gt;&amp;&#x27;") >= 12
+    parser = _Attributes()
+    parser.feed(page)
+    img = next(attrs for tag, attrs in parser.tags if tag == "img")
+    assert img["src"] == "../x%3Cscript%3E%22%26%27/gain.png" and img["alt"] == "gain"
+    allowed = "html head meta title style body h1 h2 h3 p a div table tr th td span ul li details summary"
+    assert {tag for tag, _ in parser.tags} <= {*allowed.split(), "figure", "img", "figcaption"}
+
+
+# --- the page in a real browser ------------------------------------------------------------------
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--autoplay-policy=no-user-gesture-required", "--remote-debugging-pipe"]  # fmt: skip
+
+#: Waits for every video to have data (then seeks it: the server must answer Range requests) and
+#: every image to load, and reports what the page holds.
+PROBE = """(async () => {
+  const sleep = ms => new Promise(r => setTimeout(r, ms));
+  const videos = [...document.querySelectorAll('video')];
+  const until = Date.now() + 30000;
+  while (Date.now() < until && videos.some(v => v.readyState < 2 && !v.error)) await sleep(100);
+  const seeked = await Promise.all(videos.map(v => new Promise(r => {
+    if (v.error || !isFinite(v.duration)) return r(false);
+    const t = setTimeout(() => r(false), 10000);
+    const done = () => { clearTimeout(t); r(Math.abs(v.currentTime - v.duration / 2) < 0.2); };
+    v.addEventListener('seeked', done, {once: true});
+    v.currentTime = v.duration / 2;
+  })));
+  const load = src => new Promise(r => { const i = new Image(); i.onload = () => r(i.naturalWidth);
+                                         i.onerror = () => r(0); i.src = src; });
+  const images = [...document.images];
+  await Promise.all(images.map(i => i.complete ? 0 : new Promise(r => { i.onload = i.onerror = r; })));
+  return {videos: videos.map((v, k) => ({readyState: v.readyState, duration: v.duration, seeked: seeked[k],
+                                         poster: v.poster})),
+          posters: await Promise.all(videos.map(v => load(v.poster))),
+          images: images.map(i => ({src: i.currentSrc, width: i.naturalWidth})),
+          scripts: document.scripts.length};
+})()"""
+
+
+class DevTools:
+    """Chromium driven over --remote-debugging-pipe: JSON messages, NUL-separated, on fds 3 and 4."""
+
+    def __init__(self, profile: Path):
+        commands, self._commands = os.pipe()
+        self._answers, answers = os.pipe()
+        commands, answers = _above_9(commands), _above_9(answers)  # so that 3<& and 4>& cannot clash
+        script = f'exec "$0" "$@" 3<&{commands} 4>&{answers}'  # bash: dash takes one-digit fds only
+        self.process = subprocess.Popen(
+            ["bash", "-c", script, CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "about:blank"],
+            pass_fds=(commands, answers), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        os.close(commands)
+        os.close(answers)
+        self.buffer, self.last_id, self.events = b"", 0, []
+
+    def call(self, method: str, params: dict | None = None, session: str | None = None) -> dict:
+        self.last_id += 1
+        message = {"id": self.last_id, "method": method, "params": params or {}}
+        if session:
+            message["sessionId"] = session
+        os.write(self._commands, json.dumps(message).encode() + b"\0")
+        while True:
+            answer = self._next(60.0)
+            if answer.get("id") == self.last_id:
+                assert "error" not in answer, answer
+                return answer["result"]
+            self.events.append(answer)
+
+    def wait_for(self, method: str, timeout: float = 60.0) -> dict:
+        while not any(e.get("method") == method for e in self.events):
+            self.events.append(self._next(timeout))
+        return next(e for e in self.events if e.get("method") == method)
+
+    def _next(self, timeout: float) -> dict:
+        while b"\0" not in self.buffer:
+            ready, _, _ = select.select([self._answers], [], [], timeout)
+            chunk = os.read(self._answers, 1 << 16) if ready else b""
+            assert chunk, "Chromium did not answer"
+            self.buffer += chunk
+        message, self.buffer = self.buffer.split(b"\0", 1)
+        return json.loads(message)
+
+    def open(self, url: str) -> tuple[dict, list[str]]:
+        """Load `url` in a new tab; (what PROBE found, console errors and failed loads)."""
+        target = self.call("Target.createTarget", {"url": "about:blank"})["targetId"]
+        session = self.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
+        for domain in ("Runtime", "Log", "Page"):
+            self.call(f"{domain}.enable", session=session)
+        self.events.clear()
+        self.call("Page.navigate", {"url": url}, session)
+        self.wait_for("Page.loadEventFired")
+        probe = {"expression": PROBE, "awaitPromise": True, "returnByValue": True}
+        found = self.call("Runtime.evaluate", probe, session)["result"]["value"]
+        return found, _errors(self.events)
+
+    def close(self) -> None:
+        self.process.kill()
+        self.process.wait(10)
+        os.close(self._commands)
+        os.close(self._answers)
+
+
+def _above_9(fd: int) -> int:
+    moved = fcntl.fcntl(fd, fcntl.F_DUPFD, 10)
+    os.close(fd)
+    return moved
+
+
+def _errors(events: list[dict]) -> list[str]:
+    out = []
+    for event in events:
+        method, params = event.get("method"), event.get("params", {})
+        if method == "Runtime.exceptionThrown":
+            out.append(json.dumps(params["exceptionDetails"]))
+        elif method == "Runtime.consoleAPICalled" and params["type"] in ("error", "assert"):
+            out.append(json.dumps(params["args"]))
+        elif method == "Log.entryAdded" and params["entry"]["level"] == "error":
+            out.append(params["entry"]["text"] + " " + params["entry"].get("url", ""))
+    return out
+
+
+class RangeHandler(SimpleHTTPRequestHandler):
+    """A static server that answers `Range: bytes=a-b` (python's own does not), so videos can seek."""
+
+    def log_message(self, *args):
+        pass
+
+    def send_head(self):
+        path = self.translate_path(self.path)
+        match = re.fullmatch(r"bytes=(\d*)-(\d*)", self.headers.get("Range", ""))
+        if match is None or not os.path.isfile(path):
+            return super().send_head()
+        size = os.path.getsize(path)
+        start = int(match[1]) if match[1] else max(0, size - int(match[2] or 0))
+        end = min(int(match[2]), size - 1) if match[1] and match[2] else size - 1
+        with open(path, "rb") as source:
+            source.seek(start)
+            body = source.read(end - start + 1)
+        self.send_response(206)
+        self.send_header("Content-Type", self.guess_type(path))
+        self.send_header("Accept-Ranges", "bytes")
+        self.send_header("Content-Range", f"bytes {start}-{end}/{size}")
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        return io.BytesIO(body)
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (.ci/run installs it)")
+def test_the_page_plays_in_chromium_from_a_server_and_from_file(batch, tmp_path):
+    server = ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(RangeHandler, directory=str(batch)))
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    browser = DevTools(tmp_path / "profile")
+    try:
+        for url in (f"http://127.0.0.1:{server.server_port}/report/index.html",
+                    (batch / "report" / "index.html").as_uri()):  # fmt: skip
+            found, errors = browser.open(url)
+            assert errors == [], url
+            assert found["scripts"] == 0
+            assert len(found["videos"]) == 2 and len(found["images"]) == 10, url
+            for video in found["videos"]:
+                assert video["readyState"] >= 2 and video["duration"] == pytest.approx(2.0, abs=0.15), url
+                assert video["poster"].endswith(".jpg")
+            assert all(width > 0 for width in found["posters"]), url
+            assert all(image["width"] > 0 for image in found["images"]), (url, found["images"])
+            if url.startswith("http"):
+                assert all(video["seeked"] for video in found["videos"])
+    finally:
+        browser.close()
+        server.shutdown()
+        server.server_close()
