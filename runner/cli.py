@@ -224,7 +224,11 @@ def _html_report(report_dir: Path, report: list[dict], comparisons: dict, outcom
     """After a batch: the HTML report of its rows, with their baselines, beside the results."""
     from runner.report.html import folders_of, with_baselines, write_html_report
 
-    page = write_html_report(report_dir, with_baselines(report, comparisons), folders_of(outcomes))
+    try:
+        page = write_html_report(report_dir, with_baselines(report, comparisons), folders_of(outcomes))
+    except OSError as exc:  # the results are written and judged: a report that fails is only told
+        print(f"cannot write the HTML report: {exc}", file=sys.stderr)
+        return
     print(f"report -> {page}")
 
 

@@ -99,7 +99,8 @@ def test_seeds_run_each_seed_and_compare_medians(suite, tmp_path):
     (suite / "n.yaml").write_text(text)
     summary = tmp_path / "s.json"
     assert run_cli(tmp_path, str(suite / "n.yaml"), "--seeds", "3", "--json", str(summary)) == 0
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["n__seed=0", "n__seed=1", "n__seed=2"]
+    folders = sorted(p.name for p in (tmp_path / "out").iterdir())
+    assert folders == ["n__seed=0", "n__seed=1", "n__seed=2", "report"]  # report/: the HTML report
     (row,) = json.loads(summary.read_text())["rows"]
     assert row["seeds"] == 3
 

@@ -16,6 +16,7 @@ import subprocess
 import threading
 from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
+from urllib.parse import unquote
 
 import numpy as np
 import pytest
@@ -56,9 +57,11 @@ def test_a_batch_writes_the_report_beside_its_results(batch):
     assert "push 1 N s" in page  # the disturbance event
     assert "RMS of the true position error against the reference" in page  # the registry's meaning
     assert "<script" not in page and "http://" not in page and "https://" not in page
-    for link in re.findall(r'(?:src|href|poster)="([^"#]+)"', page):
-        assert not link.startswith("/")  # relative
-        assert (batch / "report" / link.replace("%3D", "=")).resolve().exists(), link
+    links = re.findall(r'(?:src|href|poster)="([^"#]+)"', page)
+    assert links.pop(0) == "data:,"  # the empty favicon: no request
+    for link in links:
+        assert not link.startswith("/") and ":" not in link  # relative
+        assert (batch / "report" / unquote(link)).resolve().exists(), link
     assert len(list((batch / "report" / "media").glob("poster-*.jpg"))) == 2
 
 
@@ -105,8 +108,8 @@ def test_every_name_and_message_is_escaped(tmp_path):
     parser.feed(page)
     img = next(attrs for tag, attrs in parser.tags if tag == "img")
     assert img["src"] == "../x%3Cscript%3E%22%26%27/gain.png" and img["alt"] == "gain"
-    allowed = "html head meta title style body h1 h2 h3 p a div table tr th td span ul li details summary"
-    assert {tag for tag, _ in parser.tags} <= {*allowed.split(), "figure", "img", "figcaption"}
+    allowed = "html head meta link title style body h1 h2 h3 p a div table tr th td span ul li details"
+    assert {tag for tag, _ in parser.tags} <= {*allowed.split(), "summary", "figure", "img", "figcaption"}
 
 
 # --- the page in a real browser ------------------------------------------------------------------

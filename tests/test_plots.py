@@ -229,11 +229,19 @@ def test_an_inset_zooms_on_the_first_seconds_only_when_the_rest_is_flat(drawn):
 
 
 @pytest.mark.parametrize("ticks", [0, 1])
-def test_a_run_that_diverged_at_t_0_still_gets_its_figures(tmp_path, ticks):
+def test_a_run_that_diverged_at_t_0_still_gets_its_figures(tmp_path, ticks, monkeypatch):
+    said, save = [], Figure.savefig
+
+    def note_then_save(self, path, **kwargs):
+        said.append(any(t.get_text() == "no control tick recorded" for t in texts(self)))
+        return save(self, path, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", note_then_save)
     trace = made_up_trace(0.5, robots=("a", "b"), estimator=True, seconds=ticks / 10)
     trace = Trace(trace.scenario, trace.robots, trace.events, "robot 'a' left the bounds at t = 0.00 s")
     assert all(len(r.data) == ticks for r in trace.robots)
     assert_files(write_figures(trace, tmp_path / "run"), tmp_path / "run", NAMES)
+    assert said == [ticks == 0] * 10
     if ticks == 0:
         paths = write_comparison_figures([("x", trace), ("y", made_up_trace(0.2))], tmp_path / "cmp")
         assert_files(paths, tmp_path / "cmp", [f"compare_{n}" for n in NAMES])

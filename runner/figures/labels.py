@@ -19,11 +19,15 @@ def factors(scenario: dict, robot: str | None = None) -> dict[str, str]:
     mode = _controller_mode(scenario)
     if mode is not None:
         out["controller"] = mode
-    for key, value in (scenario.get("variant") or {}).items():
-        out[_key_name(key)] = _value_text(value)
+    out.update(variant_factors(scenario.get("variant") or {}))
     if robot is not None:
         out["robot"] = robot
     return out
+
+
+def variant_factors(variant: dict) -> dict[str, str]:
+    """A `matrix:` variant ({"controller.mu": 0.3}) as printable factors ({"μ": "0.3"})."""
+    return {_key_name(key): _value_text(value) for key, value in variant.items()}
 
 
 def join(named: dict[str, str]) -> str:

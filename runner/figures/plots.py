@@ -26,20 +26,26 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from runner.figures import labels
+from runner.figures import NAMES, labels
 from runner.figures.marks import Window, add_inset, disturbance_windows, draw_windows, zoom_end
 from runner.figures.style import FILLS, LINESTYLES, MARKERS, PALETTE, save
 from runner.trace.derived import has_estimator, robot_colors, robot_specs, tracking_errors
 from runner.trace.record import RobotTrace, Trace
 
 #: The figures, in file order: kind -> (quantity named in titles, y label; the trajectory is x against y).
-KINDS = {
-    "error_x": ("x error", "x error (m)"),
-    "error_y": ("y error", "y error (m)"),
-    "error_theta": ("heading error", "heading error (rad)"),
-    "trajectory": ("trajectory", "y (m)"),
-    "gain": ("gain", "g (1/m²)"),
-}
+KINDS = dict(
+    zip(
+        NAMES,
+        (
+            ("x error", "x error (m)"),
+            ("y error", "y error (m)"),
+            ("heading error", "heading error (rad)"),
+            ("trajectory", "y (m)"),
+            ("gain", "g (1/m²)"),
+        ),
+        strict=True,
+    )
+)
 MARKS_PER_CURVE = 6  # markers along each curve
 
 
@@ -199,6 +205,13 @@ def _time_figure(figure: Figure, plan: Plan, kind: str) -> None:
         inset.set_xlim(min(t[0] for t in ticks), t_zoom)
         ax.indicate_inset_zoom(inset, edgecolor="0.4", alpha=0.8)
     _legend(figure, plan.legend)
+    _say_if_empty(ax, plan)
+
+
+def _say_if_empty(ax: Axes, plan: Plan) -> None:
+    """Write across the axes that nothing was recorded (a run that ended at t = 0)."""
+    if not any(len(c.robot["t"]) for c in plan.curves):
+        ax.text(0.5, 0.5, "no control tick recorded", transform=ax.transAxes, ha="center", va="center")
 
 
 def _trajectory_figure(figure: Figure, plan: Plan) -> None:
@@ -229,6 +242,7 @@ def _trajectory_figure(figure: Figure, plan: Plan) -> None:
     if believed:
         entries.append(({"color": "0.3", "linestyle": ":"}, "believed"))
     _legend(figure, entries)
+    _say_if_empty(ax, plan)
 
 
 def _legend(figure: Figure, entries: list) -> None:

@@ -130,6 +130,7 @@ def _page(body: str, report_rows: list[dict]) -> str:
     return (
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         '<meta name="viewport" content="width=device-width, initial-scale=1">'
+        '<link rel="icon" href="data:,">'  # no favicon request: a static server would answer 404'
         f"<title>runner report</title><style>{CSS}</style></head><body>"
         f"<h1>runner report</h1><p>{_e(summary)}</p>{body}</body></html>\n"
     )
@@ -205,23 +206,25 @@ def _scenario_section(index: int, scenario: str, folder: Path | None, report_dir
 
 
 def _video(folder: Path, report_dir: Path, index: int) -> str:
-    info = _json(folder / "run.json").get("video")
-    if not info or not (folder / info["path"]).is_file():
+    """The run's video as run.json names it (else the folder's only mp4), with a poster frame."""
+    info = _json(folder / "run.json").get("video") or {}
+    found = sorted(folder.glob("*.mp4"))
+    video = folder / str(info["path"]) if "path" in info else (found[0] if len(found) == 1 else None)
+    if video is None or not video.is_file():
         return ""
-    video = folder / info["path"]
+    try:
+        frames, fps, (width, height) = int(info["frames"]), float(info["fps"]), map(int, info["size"])
+    except (KeyError, TypeError, ValueError):  # an older or newer run.json: show the video alone
+        frames, fps, width, height = 0, 0.0, 0, 0
     poster = report_dir / "media" / f"poster-{index}.jpg"
-    duration = info["frames"] / info["fps"]
-    if not _extract_poster(video, duration / 2, poster):
+    if not _extract_poster(video, frames / fps / 2 if fps > 0 else 0.0, poster):
         poster = folder / "trajectory.png"  # drawn from the figure when no frame could be read
-    width, height = info["size"]
-    poster_attr = f' poster="{_href(poster, report_dir)}"' if poster.is_file() else ""
-    attributes = f'width="{int(width)}" height="{int(height)}"{poster_attr} src="{_href(video, report_dir)}"'
-    return (
-        f'<h3>Video</h3><div class="media"><video controls muted playsinline preload="auto" {attributes}>'
-        "</video></div>"
-        f'<p class="muted">{info["frames"]} frames at {info["fps"]:g} fps ({duration:g} s), '
-        f"{int(width)}x{int(height)}</p>"
-    )
+    size = f' width="{width}" height="{height}"' if width and height else ""
+    attributes = size + (f' poster="{_href(poster, report_dir)}"' if poster.is_file() else "")
+    attributes += f' src="{_href(video, report_dir)}"'
+    caption = f"{frames} frames at {fps:g} fps ({frames / fps:g} s), {width}x{height}" if fps > 0 else ""
+    element = f'<video controls muted playsinline preload="auto"{attributes}>'
+    return f'<h3>Video</h3><div class="media">{element}</video></div><p class="muted">{_e(caption)}</p>'
 
 
 def _extract_poster(video: Path, t: float, out: Path) -> bool:
