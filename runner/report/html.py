@@ -44,6 +44,7 @@ td.n{text-align:right;font-variant-numeric:tabular-nums}th{background:#f4f4f4}
 .badge{display:inline-block;padding:0 7px;border-radius:9px;font-weight:600;font-size:.85em}
 .pass{background:#d9f2dd;color:#11621f}.fail{background:#fbdada;color:#8f1010}
 .regr{background:#fde7c8;color:#7a4300}.err{background:#e8d6f5;color:#53137a}.none{background:#eee;color:#444}
+.verdict td{white-space:nowrap}.verdict .reasons td{white-space:normal}
 .reasons td{border-bottom:1px solid #ccc;padding-top:0}.reasons ul{margin:0 0 4px;padding-left:20px}
 .bad{color:#8f1010;font-weight:600}.muted{color:#666}
 .media{display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start}
@@ -160,7 +161,7 @@ def _verdict_table(report_rows: list[dict], scenarios: list[str]) -> str:
         details = _reasons(row) + _baseline(row)
         if details:
             lines.append(_Wide(details))
-    return f"<h2>Verdict</h2>{_table(head, lines)}"
+    return f"<h2>Verdict</h2>{_table(head, lines, 'verdict')}"
 
 
 def _reasons(row: dict) -> str:
@@ -306,7 +307,7 @@ class _Wide(str):
     """A table line (HTML) spanning every column: the reasons under a verdict."""
 
 
-def _table(head: list[str], lines: list) -> str:
+def _table(head: list[str], lines: list, css_class: str = "") -> str:
     """A scrolling table: `head` is plain text; each line is a list of HTML cells or a _Wide line."""
     th = "".join(f"<th>{_e(h)}</th>" for h in head)
     body = []
@@ -316,7 +317,7 @@ def _table(head: list[str], lines: list) -> str:
         else:
             cells = (f"<td{' class=n' if isinstance(c, _Num) else ''}>{c}</td>" for c in line)
             body.append(f"<tr>{''.join(cells)}</tr>")
-    return f'<div class="scroll"><table><tr>{th}</tr>{"".join(body)}</table></div>'
+    return f'<div class="scroll"><table class="{css_class}"><tr>{th}</tr>{"".join(body)}</table></div>'
 
 
 def _events(npz: Path) -> list[dict]:
