@@ -253,3 +253,19 @@ def test_figures_are_reproducible_and_replace_older_files(drawn, tmp_path):
     run = made_up_trace(0.5, robots=("a", "b"), estimator=True, seconds=30, events=EVENTS)
     again = write_figures(run, tmp_path)
     assert [p.read_bytes() for p in again] == [p.read_bytes() for p in paths[:10]]
+
+
+def test_a_divergence_at_t_0_keeps_its_reason_and_gets_its_figures(tmp_path, capsys):
+    from runner.cli import main
+
+    scenario = tmp_path / "away.yaml"
+    scenario.write_text(
+        "name: away\nduration: 1\nrobot: {initial_pose: {x: 1.3, y: 0.0, theta: 1.57}}\n"
+        "path: {type: circle, radius: 1.0, period: 20}\nguards: {bounds: 1.0}\n"
+    )
+    assert main([str(scenario), "--out", str(tmp_path / "out"), "--no-video"]) == 1
+    out = capsys.readouterr().out
+    assert "left the bounds" in out and "at t = 0.00 s" in out and "IndexError" not in out
+    assert {f"{kind}.{fmt}" for kind in KINDS for fmt in ("pdf", "png")} <= {
+        p.name for p in (tmp_path / "out" / "away").iterdir()
+    }
