@@ -4,6 +4,7 @@
     runner bless PATH... [options]   ... and write their metrics as baselines/<name>.json
     runner check PATH... [options]   ... and compare their metrics with those baselines
     runner render DIR...             re-render the video of results folders from their trace
+    runner report DIR... [--out D]   write the HTML report of results folders again (D/index.html)
     runner lint PATH...              validate without running
     runner schema                    print the JSON Schema of scenario files, for editors
 
@@ -31,7 +32,7 @@ from runner.scenario.schema import load_scenarios
 from runner.scenario.user_schema import user_schema
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
-COMMANDS = ("run", "bless", "check", "render", "lint", "schema")
+COMMANDS = ("run", "bless", "check", "render", "report", "lint", "schema")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -71,6 +72,12 @@ def _parser() -> argparse.ArgumentParser:
     render = commands.add_parser("render", help="re-render the video of results folders from their trace.npz")
     render.add_argument("folders", nargs="+", type=Path, metavar="DIR", help="videos/<name>/ folders")
     _video_options(render, switch=False)
+    report = commands.add_parser("report", help="write the HTML report of results folders (again)")
+    report.add_argument(
+        "folders", nargs="+", type=Path, metavar="DIR",
+        help="a batch's --out folder (its recorded verdict), results folders, or folders of them",
+    )  # fmt: skip
+    report.add_argument("--out", type=Path, help="report folder (default: DIR/report of the first DIR)")
     lint = commands.add_parser("lint", help="validate scenario files without running them")
     lint.add_argument("paths", nargs="+", metavar="PATH")
     lint.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
@@ -154,6 +161,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_OK
     if args.command == "render":
         return _render(args)
+    if args.command == "report":
+        return _report(args)
     overrides = list(args.overrides)
     if args.command != "lint":
         overrides += _video_overrides(args) + (["figures=false"] if args.no_figures else [])
@@ -184,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
 def _batch(args, loaded) -> int:
     """Check the batch as a whole, run it, judge it, write the reports; the exit code."""
     # The simulator, renderer and reports load here, not at start-up: `--help` and `lint` stay fast.
-    from runner.batch.plan import name_problems, writable_problems
+    from runner.batch.plan import REPORT_FOLDER, name_problems, writable_problems
 
     reports = [p for p in (args.junit, args.json, args.markdown) if p]
     baselines_dir = getattr(args, "baselines", None)
@@ -234,6 +243,7 @@ def _batch(args, loaded) -> int:
             write_report(args.json, json_report(verdict.rows, verdict.message, verdict.exit_code))
         if args.markdown:
             write_report(args.markdown, markdown(verdict.rows, verdict.message))
+        _html_report(args.out / REPORT_FOLDER, verdict.rows, results)
     return verdict.exit_code
 
 
@@ -254,6 +264,38 @@ def _render(args) -> int:
             print(f"{folder}: cannot render: {exc}", file=sys.stderr)
             status = EXIT_INVALID
     return status
+
+
+def _html_report(report_dir: Path, rows: list[dict], results: list) -> None:
+    """After a batch: the HTML report of its verdict rows beside the results."""
+    from runner.report.html import folders_of, write_html_report
+
+    try:
+        page = write_html_report(report_dir, rows, folders_of(rows, results))
+    except OSError as exc:  # the results are written and judged: a report that fails is only told
+        print(f"cannot write the HTML report: {exc}", file=sys.stderr)
+        return
+    print(f"report -> {page}")
+
+
+def _report(args) -> int:
+    """`runner report DIR...`: the HTML report again, from the verdict a batch recorded or the folders."""
+    from runner.report.html import read_results, write_html_report
+
+    missing = [folder for folder in args.folders if not folder.is_dir()]
+    for folder in missing:
+        print(f"{folder}: no such folder", file=sys.stderr)
+    try:
+        rows, folders = read_results([folder for folder in args.folders if folder.is_dir()])
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"cannot read the results: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    if not rows:
+        print("no results folders found (folders with metrics.json, or a batch's --out)", file=sys.stderr)
+        return EXIT_INVALID
+    page = write_html_report(args.out or args.folders[0] / "report", rows, folders)
+    print(f"report -> {page}")
+    return EXIT_INVALID if missing else EXIT_OK
 
 
 def _job_line(result) -> str:

@@ -99,7 +99,8 @@ def test_seeds_run_each_seed_and_compare_medians(suite, tmp_path):
     (suite / "n.yaml").write_text(text)
     summary = tmp_path / "s.json"
     assert run_cli(tmp_path, str(suite / "n.yaml"), "--seeds", "3", "--json", str(summary)) == 0
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["n__seed=0", "n__seed=1", "n__seed=2"]
+    folders = sorted(p.name for p in (tmp_path / "out").iterdir())
+    assert folders == ["n__seed=0", "n__seed=1", "n__seed=2", "report"]  # report/: the HTML report
     (row,) = json.loads(summary.read_text())["rows"]
     assert row["seeds"] == 3
 
@@ -195,7 +196,7 @@ def test_ctrl_c_keeps_the_finished_results(suite, tmp_path, monkeypatch, capsys)
     monkeypatch.setattr(batch, "run_job", interrupt_second)
     summary = tmp_path / "s.json"
     assert run_cli(tmp_path, str(suite), "--jobs", "1", "--json", str(summary)) == 130
-    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["a"]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["a", "report"]
     assert "interrupted by SIGINT: 2 of 3 rows not run" in capsys.readouterr().err
     assert [r["status"] for r in json.loads(summary.read_text())["rows"]] == ["passed", "not run", "not run"]
 
@@ -225,6 +226,7 @@ def kept(tmp_path):
         ("slash.yaml", 'name: "a/b"\n', "may only hold letters, digits and _ . = - (got 'a/b')"),
         ("long.yaml", f"name: {'x' * 101}\n", "may be at most 100 characters (got 101)"),
         ("group.yaml", 'group: "/../../x"\n', "group: may only hold letters"),
+        ("report.yaml", "", "(name report) and the batch (its HTML report) would both write report/"),
     ],
 )
 def test_a_name_that_is_not_a_folder_of_its_own_is_refused(tmp_path, kept, capsys, file, text, says):
@@ -242,8 +244,8 @@ def test_a_run_replaces_only_its_own_folder(suite, tmp_path, kept):
     assert run_cli(tmp_path, str(suite / "a.yaml")) == 0
     assert run_cli(tmp_path, str(suite / "a.yaml")) == 0  # replacing its own older folder
     after = tree(kept)
-    assert {k: v for k, v in after.items() if k.parts[0] != "a"} == before
-    assert sorted(p.name for p in kept.iterdir()) == [".hidden", "a", "notes.txt", "other"]
+    assert {k: v for k, v in after.items() if k.parts[0] not in ("a", "report")} == before
+    assert sorted(p.name for p in kept.iterdir()) == [".hidden", "a", "notes.txt", "other", "report"]
 
 
 @pytest.mark.parametrize("twin", ["file", "matrix", "seed"])
@@ -269,7 +271,7 @@ def test_results_inside_a_scanned_folder_are_not_scenarios(suite, tmp_path, caps
     assert main(args) == 0
     assert main(args) == 0
     assert main([str(suite), "--out", str(tmp_path / "elsewhere"), "--no-video", "--no-figures"]) == 0
-    runs = [line for line in capsys.readouterr().out.splitlines() if " -> " in line]
+    runs = [line for line in capsys.readouterr().out.splitlines() if " s: robot rms " in line]
     assert len(runs) == 9  # a, b, c three times; never results/*/scenario.resolved.yaml
 
 
@@ -285,7 +287,7 @@ def test_stale_staging_is_removed_by_the_next_run_and_live_staging_kept(suite, t
     assert run_cli(tmp_path, str(suite / "a.yaml")) == 0
     line = next(line for line in capsys.readouterr().out.splitlines() if "stale" in line)
     assert line.startswith("removed 2 stale staging leftover(s)") and ".x.partial-999999999" in line
-    assert sorted(p.name for p in out.iterdir()) == [live.name, "a"]
+    assert sorted(p.name for p in out.iterdir()) == [live.name, "a", "report"]
 
 
 @pytest.mark.parametrize("where", ["out", "junit", "json", "markdown"])

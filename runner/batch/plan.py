@@ -2,7 +2,8 @@
 
 A results folder name is an identity: two runs of one batch that would write the same
 `--out/<name>/` (two files with one `name:`, a matrix `[0.1, "0.1"]`, a seed suffix that another
-scenario's name spells out, a `compare-<group>` folder) are refused, naming both files.
+scenario's name spells out, a `compare-<group>` folder, the batch's `report/`) are refused, naming
+both files.
 """
 
 from __future__ import annotations
@@ -11,6 +12,9 @@ import os
 from pathlib import Path
 
 from runner.scenario.schema import Scenario
+
+#: The folder under --out that holds the batch's HTML report.
+REPORT_FOLDER = "report"
 
 
 def folder_names(scenario: Scenario, seeds: int | None) -> list[str]:
@@ -24,7 +28,8 @@ def folder_names(scenario: Scenario, seeds: int | None) -> list[str]:
 def name_problems(loaded: list[tuple[Path, Scenario]], seeds: int | None) -> list[str]:
     """One line per results folder that two runs of the batch would write (empty: none)."""
     groups = [s.group for _, s in loaded if s.group is not None and s.figures]
-    claims = [
+    claims = [(("report",), "the batch", "its HTML report", REPORT_FOLDER)]
+    claims += [
         (("variant", i), path, f"name {scenario.name}", folder)
         for i, (path, scenario) in enumerate(loaded)
         for folder in folder_names(scenario, seeds)
