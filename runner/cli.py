@@ -154,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _batch(args, scenarios) -> int:
     # The simulator, renderer and reports load here, not at start-up: `--help` and `lint` stay fast.
-    from runner.batch.jobs import comparison_figures, jobs_for, judge, run_jobs
+    from runner.batch.jobs import comparison_figures, consistency_reports, jobs_for, judge, run_jobs
     from runner.report.formats import junit, markdown, rows, table, write_report
 
     jobs = jobs_for(scenarios, args.seeds, args.out)
@@ -162,6 +162,8 @@ def _batch(args, scenarios) -> int:
     outcomes = judge(scenarios, results)
     for folder in sorted({p.parent for p in comparison_figures(outcomes, args.out)}):
         print(f"comparison figures -> {folder}/")
+    for folder in sorted({p.parent for p in consistency_reports(outcomes, args.out)}):
+        print(f"Monte Carlo consistency -> {folder}/")
     comparisons, problems = {}, []
     for outcome in outcomes:
         baseline = getattr(args, "baselines", None) and args.baselines / f"{outcome.name}.json"

@@ -196,3 +196,36 @@ def comparison_figures(outcomes: list[Outcome], out_root: Path) -> list[Path]:
         if len(traces) > 1:
             written += write_comparison_figures(traces, out_root / f"compare-{group}")
     return written
+
+
+def consistency_reports(outcomes: list[Outcome], out_root: Path) -> list[Path]:
+    """Monte Carlo consistency (issue 13) of every variant run with two or more seeds, for each robot
+    whose estimator has a covariance: `out_root/<variant>__consistency/consistency.json` with the
+    ensemble metrics of `runner.analysis.consistency`, and its figures when the scenario wants them."""
+    import json
+
+    from runner.analysis.consistency import ensemble, ensemble_metrics, has_covariance
+    from runner.trace.record import Trace
+
+    written = []
+    for outcome in outcomes:
+        traces = [Trace.load_npz(Path(r.out_dir) / "trace.npz") for r in outcome.results if r.out_dir]
+        names = [r.name for r in traces[0].robots if has_covariance(r)] if len(traces) > 1 else []
+        if not names:
+            continue
+        folder = out_root / f"{outcome.name}__consistency"
+        folder.mkdir(parents=True, exist_ok=True)
+        report = {}
+        for name in names:
+            ens = ensemble([trace.robot(name) for trace in traces])
+            report[name] = ensemble_metrics(ens)
+            if outcome.scenario.figures:
+                from runner.figures.consistency import write_consistency_figures
+
+                written += write_consistency_figures(ens, folder)
+        path = folder / "consistency.json"
+        path.write_text(
+            json.dumps({"variant": outcome.name, "robots": report}, indent=2) + "\n", encoding="utf-8"
+        )
+        written.append(path)
+    return written

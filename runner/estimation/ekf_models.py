@@ -174,15 +174,20 @@ def nees(estimate: Pose, covariance: np.ndarray, truth: Pose) -> float:
     return float(e @ np.linalg.solve(covariance, e))
 
 
-def average_chi2_bounds(n_samples: int, dof: int, probability: float = 0.95) -> tuple[float, float]:
+def average_chi2_bounds(n_samples, dof: int, probability: float = 0.95):
     """Two-sided bounds on the mean of n_samples independent chi-square(dof) values (NEES or NIS).
 
-    n_samples * mean is chi-square(n_samples * dof); the bounds hold it with `probability`. For samples
-    correlated in time (one run's NEES at successive ticks) use n_samples = the number of independent
-    runs averaged: averaging over time as well only narrows the spread, so the test stays valid.
+    n_samples * mean is chi-square(n_samples * dof) (Bar-Shalom, Li and Kirubarajan, sec. 5.4); the
+    bounds hold it with `probability`. For samples correlated in time (one run's NEES at successive
+    ticks) use n_samples = the number of independent runs averaged. n_samples may be an array (one
+    count per tick): the bounds are then arrays, NaN where the count is 0.
     """
-    total = n_samples * dof
     from scipy.stats import chi2  # scipy loads in ~0.5 s: only where a bound is asked for
 
-    lo, hi = chi2.ppf([(1.0 - probability) / 2.0, (1.0 + probability) / 2.0], total)
-    return float(lo) / n_samples, float(hi) / n_samples
+    n = np.asarray(n_samples, dtype=float)
+    safe = np.where(n > 0, n, np.nan)
+    lo = chi2.ppf((1.0 - probability) / 2.0, safe * dof) / safe
+    hi = chi2.ppf((1.0 + probability) / 2.0, safe * dof) / safe
+    if lo.ndim == 0:
+        return float(lo), float(hi)
+    return lo, hi
