@@ -286,7 +286,6 @@ def test_average_nees_and_nis_within_chi_square_bounds(augmented):
         estimate_wheel_scale=augmented,
         initial_position_std=0.05,
         initial_heading_std=0.05,
-        yaw_rate_mismatch_std=0.0,
     )
     rng = np.random.default_rng(1)
     pose_nees, state_nees = np.zeros((runs, ticks)), np.zeros((runs, ticks))
@@ -339,7 +338,7 @@ def test_heading_crossing_pi_repeatedly_does_not_upset_it():
     crossings, straddling, rejected, fixes, worst, jump, values = [], [], 0, 0, 0.0, 0.0, []
     for _ in range(runs):
         run = simulate(rng, robot, 600, command=spinning, start=(0.0, 0.0, 3.0))
-        ekf = EkfEstimator(EkfConfig(yaw_rate_mismatch_std=0.0), noise, Pose(0.0, 0.0, 3.0), RADIUS, TRACK)
+        ekf = EkfEstimator(EkfConfig(), noise, Pose(0.0, 0.0, 3.0), RADIUS, TRACK)
         thetas, errors = [], []
         for k in range(1, len(run.t)):
             t = run.t[k]
@@ -450,7 +449,9 @@ def test_dropout_grows_the_covariance_and_the_next_fix_shrinks_it():
     # Not monotonic: turning can undo cross-track error correlated with heading error.
     assert np.all(std[200:399] > last)
     assert end > 4 * last
-    assert back < 0.3 * end
+    # The fix shrinks it to what one fix can give: (P^-1 + R^-1)^-1 on position (one predict before).
+    fused = np.linalg.inv(np.linalg.inv(covs[398][:2, :2]) + np.eye(2) / robot.fix_std**2)
+    assert back == pytest.approx(math.sqrt(np.trace(fused)), rel=0.01)
     assert nees(poses[398], covs[398][:3, :3], run.pose(399)) < 16.3  # chi-square(3) 99.9 %
 
 

@@ -14,7 +14,8 @@ Per robot, all from the true pose against the reference (SI units):
 - rms_heading_estimation_error (rad); with an estimator that has a covariance (the EKF): mean_nees,
   the average NEES of (x, y, theta) against the truth, nees_in_95, the share of ticks whose NEES lies
   inside the two-sided 95 % chi-square(3) interval, fixes_applied, fixes_rejected (by the gate),
-  mean_fix_nis and mean_gyro_nis (a consistent filter has them near 2 and 1); null without one
+  fixes_stale (older than the filter's history), mean_fix_nis (over every gated fix, applied or
+  rejected) and mean_gyro_nis (a consistent filter has them near 2 and 1); null without one
 - disturbances: for each one that started on the robot, its time, label, the peak position error
   from its start to the next disturbance's start (or the end), and the recovery time: from its start
   until the position error is back below `metrics.settle_tolerance` for good within that stretch
@@ -30,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import chi2
 
+from runner.analysis.consistency import has_covariance, nees_per_tick
 from runner.analysis.registry import ROBOT_METRICS, units
 from runner.core.geometry import wrap_angle
 from runner.trace.record import RobotTrace, Trace
@@ -85,7 +87,7 @@ def estimation_metrics(robot: RobotTrace) -> dict:
         "final_heading_estimation_error": float(abs(heading[-1])),
         **dict.fromkeys(CONSISTENCY_METRICS),
     }
-    if np.all(np.isfinite(robot["P_xx"])):
+    if has_covariance(robot):
         nees = per_tick_nees(robot)
         low, high = chi2.ppf([0.025, 0.975], 3)
         out.update(
@@ -93,6 +95,7 @@ def estimation_metrics(robot: RobotTrace) -> dict:
             nees_in_95=float(np.mean((nees >= low) & (nees <= high))),
             fixes_applied=int(np.sum(robot["fix_applied"])),
             fixes_rejected=int(np.sum(robot["fix_rejected"])),
+            fixes_stale=int(np.sum(robot["fix_stale"])),
             mean_fix_nis=_nan_to_none(
                 np.nanmean(robot["fix_nis"]) if np.any(np.isfinite(robot["fix_nis"])) else np.nan
             ),
@@ -108,6 +111,7 @@ CONSISTENCY_METRICS = (
     "nees_in_95",
     "fixes_applied",
     "fixes_rejected",
+    "fixes_stale",
     "mean_fix_nis",
     "mean_gyro_nis",
 )
@@ -115,24 +119,7 @@ CONSISTENCY_METRICS = (
 
 def per_tick_nees(robot: RobotTrace) -> np.ndarray:
     """NEES of (x, y, theta) at every tick, from the recorded estimate, covariance and truth."""
-    e = np.column_stack(
-        [
-            robot["x_est"] - robot["x"],
-            robot["y_est"] - robot["y"],
-            wrap_angle(robot["theta_est"] - robot["theta"]),
-        ]
-    )
-    P = np.empty((len(e), 3, 3))
-    for (i, j), name in {
-        (0, 0): "P_xx",
-        (0, 1): "P_xy",
-        (1, 1): "P_yy",
-        (2, 2): "P_tt",
-        (0, 2): "P_xt",
-        (1, 2): "P_yt",
-    }.items():
-        P[:, i, j] = P[:, j, i] = robot[name]
-    return np.einsum("ki,ki->k", e, np.linalg.solve(P, e[:, :, None])[:, :, 0])
+    return nees_per_tick(robot, "pose")
 
 
 def _nan_to_none(value: float) -> float | None:

@@ -157,12 +157,20 @@ _TABLE = (
     ("fixes_applied", "fixes", "either", _OTHER, "robot", "position fixes the estimator applied"),
     ("fixes_rejected", "fixes", "lower", _OTHER, "robot", "position fixes the estimator's gate rejected"),
     (
+        "fixes_stale",
+        "fixes",
+        "lower",
+        _OTHER,
+        "robot",
+        "position fixes older than the estimator's history (not applied; see history_duration)",
+    ),
+    (
         "mean_fix_nis",
         "1",
         "either",
         _OTHER,
         "robot",
-        "average NIS of the applied fixes (2 for a consistent filter)",
+        "average NIS of the gated fixes, applied or rejected (2 for a consistent filter)",
     ),
     (
         "mean_gyro_nis",

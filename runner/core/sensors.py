@@ -48,6 +48,14 @@ class EncoderConfig(Sampled):
     track_width_error: float = Field(
         0.0, gt=-0.5, lt=0.5, description="relative error of the track width the odometry model uses"
     )
+    scale_error_std: float = Field(
+        0.0, ge=0.0, le=0.2, description="per-run spread of each wheel's scale_error: every seed draws "
+        "it from N(scale_error, std^2), independently per wheel (a batch of robots)",
+    )  # fmt: skip
+    track_width_error_std: float = Field(
+        0.0, ge=0.0, le=0.1, description="per-run spread of track_width_error: every seed draws it "
+        "from N(track_width_error, std^2)",
+    )  # fmt: skip
 
 
 class GyroConfig(Sampled):
@@ -55,6 +63,9 @@ class GyroConfig(Sampled):
 
     noise: float = Field(0.0, ge=0.0, description="white noise on each reading, std dev in rad/s")
     bias: float = Field(0.0, description="constant bias, rad/s")
+    bias_std: float = Field(
+        0.0, ge=0.0, description="per-run spread of the bias: every seed draws it from N(bias, std^2), rad/s"
+    )
     bias_walk: float = Field(0.0, ge=0.0, description="bias random walk, rad/s/sqrt(s)")
 
 
@@ -83,6 +94,25 @@ class SensorsConfig(Strict):
     encoders: EncoderConfig = EncoderConfig()
     gyro: GyroConfig | None = None
     fix: FixConfig | None = None
+
+
+def draw_calibration(sensors: SensorsConfig, rng: np.random.Generator) -> SensorsConfig:
+    """This run's sensors: scale_error, track_width_error and the gyro bias drawn about their
+    configured values with their `*_std` (a setting whose std is 0 is kept and draws nothing).
+    """
+    enc, gyro = sensors.encoders, sensors.gyro
+    update = {}
+    if enc.scale_error_std:
+        drawn = np.array(enc.scale_error) + enc.scale_error_std * rng.standard_normal(2)
+        update["scale_error"] = (float(drawn[0]), float(drawn[1]))
+    if enc.track_width_error_std:
+        update["track_width_error"] = (
+            enc.track_width_error + enc.track_width_error_std * rng.standard_normal()
+        )
+    changes = {"encoders": enc.model_copy(update=update)} if update else {}
+    if gyro is not None and gyro.bias_std:
+        changes["gyro"] = gyro.model_copy(update={"bias": gyro.bias + gyro.bias_std * rng.standard_normal()})
+    return sensors.model_copy(update=changes) if changes else sensors
 
 
 @dataclass(frozen=True, slots=True)

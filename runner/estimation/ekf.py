@@ -10,15 +10,22 @@ to time, i.e. constant wheel speeds over the reading). A measurement that lands 
 of the history (a late fix, the usual case) rolls the filter back to the checkpoint before that
 reading, applies it in its place, and re-propagates the later readings and measurements: the result is
 the filter that would have received it on time (bit for bit when t_m falls on a reading's end; else
-that filter with the reading split at t_m). Measurements re-applied in a replay keep the gate decision
-they got first; the gyro is not gated (a slipping wheel shows as a large gyro NIS, and the gyro is then
-the sensor to trust).
+that filter with the reading split at t_m). A measurement at the filter's start time t0 applies to the
+initial state (before every reading) while the start is still in the history. One older than the
+history is "stale": counted in `stats` and returned, never applied. Measurements re-applied in a
+replay keep the gate decision (and covariance inflation) they got first; the gyro is not gated (a
+slipping wheel shows as a large gyro NIS, and the gyro is then the sensor to trust).
+
+Gate. A fix whose NIS exceeds the chi-square quantile is rejected; after `gate_reset_after`
+rejections in a row the next one is applied with the covariance P scaled by the smallest power of 2
+that puts its NIS inside the gate, so a filter that drifted (an overconfident P) re-acquires the fixes
+instead of locking them out.
 
 Gyro. A reading measures yaw_rate + gyro_bias, where yaw_rate is the state holding the mean yaw rate
 of the current encoder reading (see `runner.estimation.ekf_models`): it shares that reading's noise
-with theta, so the update corrects theta (and the scale factors) through their covariance. The gyro's
-instantaneous rate can differ from that mean when the wheels accelerate; `yaw_rate_mismatch_std`
-covers it.
+with theta, so the update corrects theta (and the scale factors) through their covariance. The gyro
+reports the mean rate over its own sample period; sampled with the encoders (the engine reads both
+at the same physics step) that is the same interval, so R is the gyro's white noise alone.
 
 Covariance. filterpy 2.0's `ExtendedKalmanFilter.update` (filterpy/kalman/EKF.py) computes the
 Joseph form P = (I - K H) P (I - K H)^T + K R K^T; every update here goes through it.
@@ -39,7 +46,7 @@ from scipy.stats import chi2
 from runner.core.geometry import Pose, wrap_angle
 from runner.errors import RunnerError
 from runner.estimation import ekf_models as models
-from runner.estimation.ekf_config import EkfConfig, EkfNoise, resolve_noise
+from runner.estimation.ekf_config import HISTORY_MARGIN, EkfConfig, EkfNoise, resolve_noise
 
 _EPS = 1e-9  # s: times closer than this are the same instant
 
@@ -117,6 +124,7 @@ class _Measurement:
     H: np.ndarray
     residual: Callable[[np.ndarray, np.ndarray], np.ndarray]
     gated: bool
+    inflate: float = 1.0  # P is scaled by this before the update (a gate re-acquisition)
 
 
 @dataclass(slots=True)
@@ -181,6 +189,12 @@ class EkfEstimator:
         self._kf.x, self._kf.P = self._initial_state(initial_pose)
         self._t = t0
         self._history: list[_Reading] = []
+        self._start: _Reading | None = _Reading(
+            t0, t0, 0.0, 0.0, 0.0, 0.0, self._kf.x.copy(), self._kf.P.copy()
+        )
+        self._history_duration = (
+            HISTORY_MARGIN if config.history_duration is None else config.history_duration
+        )
         self._stats: dict[Sensor, SensorStats] = {"gyro": SensorStats(), "fix": SensorStats()}
         self._rejected_in_a_row = 0
         p = config.gate_probability
@@ -194,7 +208,7 @@ class EkfEstimator:
         self._R_fix = {2: np.diag(fix_var)}
         if self.noise.fix_heading_std is not None:
             self._R_fix[3] = np.diag(fix_var + [self.noise.fix_heading_std**2])
-        self._R_gyro = np.array([[self.noise.gyro_std**2 + config.yaw_rate_mismatch_std**2]])
+        self._R_gyro = np.array([[self.noise.gyro_std**2]])
 
     def _initial_state(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
         layout, cfg = self.layout, self.config
@@ -264,22 +278,21 @@ class EkfEstimator:
         """Propagate to time t (s) by the wheels' rim travels (m) since the last reading, eqs 1-3."""
         if not t > self._t + _EPS:
             raise EstimatorError(f"predict at t = {t:.6f} s does not advance the filter (at {self._t:.6f} s)")
-        n = self.noise
+        var_left, var_right = (self._travel_var(d) for d in (d_left, d_right))
         reading = _Reading(
-            self._t,
-            t,
-            d_left,
-            d_right,
-            n.wheel_travel_std**2 + (n.wheel_slip_std * d_left) ** 2,
-            n.wheel_travel_std**2 + (n.wheel_slip_std * d_right) ** 2,
-            self._kf.x.copy(),
-            self._kf.P.copy(),
+            self._t, t, d_left, d_right, var_left, var_right, self._kf.x.copy(), self._kf.P.copy()
         )
         self._propagate(reading)
         self._history.append(reading)
         self._t = t
-        while len(self._history) > 1 and self._history[0].t1 <= t - self.config.history_duration:
+        while len(self._history) > 1 and self._history[0].t1 <= t - self._history_duration:
             self._history.pop(0)
+            self._start = None
+
+    def _travel_var(self, d: float) -> float:
+        """Variance (m^2) of a wheel's reading of d m (see EkfNoise's wheel model)."""
+        n = self.noise
+        return n.wheel_travel_std**2 + n.wheel_loss_var * abs(d) + (n.wheel_slip_std * d) ** 2
 
     def update_gyro(self, t: float, rate: float) -> UpdateResult:
         """A gyro yaw-rate reading (rad/s) taken at time t (s), within the readings predicted so far."""
@@ -323,26 +336,38 @@ class EkfEstimator:
     def _apply(self, m: _Measurement) -> None:
         """filterpy's update (Joseph form), then the heading wrapped back into [-pi, pi)."""
         kf = self._kf
+        if m.inflate != 1.0:
+            kf.P = kf.P * m.inflate
         kf.update(
             m.z, models.constant_jacobian, models.linear_measurement, R=m.R,
             args=(m.H,), hx_args=(m.H,), residual=m.residual,
         )  # fmt: skip
         kf.x[models.THETA, 0] = wrap_angle(kf.x[models.THETA, 0])
 
-    def _gate_and_apply(self, m: _Measurement) -> tuple[Status, float, np.ndarray]:
+    def _gate_and_apply(self, m: _Measurement) -> tuple[Status, float, np.ndarray, _Measurement]:
+        """Gate m, apply it if it passes (or re-acquire, see the module docstring); returns the status,
+        the NIS and innovation before the update, and m as applied (with its inflation)."""
         kf = self._kf
         y = m.residual(m.z, m.H @ kf.x)
-        S = m.H @ kf.P @ m.H.T + m.R
-        nis = float(y[:, 0] @ np.linalg.solve(S, y[:, 0]))
+        A = m.H @ kf.P @ m.H.T
+        nis = float(y[:, 0] @ np.linalg.solve(A + m.R, y[:, 0]))
         reset = self.config.gate_reset_after
         outlier = m.gated and self._gate and nis > self._gate[len(y)]
         if outlier and (reset is None or self._rejected_in_a_row < reset):
             self._rejected_in_a_row += 1
-            return "rejected", nis, y
+            return "rejected", nis, y, m
+        if outlier:
+            inflate = 2.0
+            while (
+                inflate < 2.0**60
+                and y[:, 0] @ np.linalg.solve(inflate * A + m.R, y[:, 0]) > self._gate[len(y)]
+            ):
+                inflate *= 2.0
+            m = dataclasses.replace(m, inflate=inflate)
         if m.gated:
             self._rejected_in_a_row = 0
         self._apply(m)
-        return "applied", nis, y
+        return "applied", nis, y, m
 
     def _process(self, m: _Measurement, latency: float) -> UpdateResult:
         """Apply m in its place in time (see the module docstring), record and return what happened."""
@@ -351,10 +376,10 @@ class EkfEstimator:
             raise EstimatorError(
                 f"{m.sensor} at t = {m.t:.6f} s is ahead of the filter ({self._t:.6f} s): predict first"
             )
+        if self._start is not None and abs(m.t - self._start.t0) <= _EPS:
+            return self._record(m, latency, *self._insert(self._start, len(self._start.measurements), m, -1))
         if not history or m.t <= history[0].t0 + _EPS:
-            result = UpdateResult(m.sensor, m.t, "stale", math.nan, (), latency, 0)
-            self._stats[m.sensor] = self._stats[m.sensor].add(result)
-            return result
+            return self._record(m, latency, "stale", math.nan, np.zeros((0, 1)), 0)
         j = len(history) - 1
         while history[j].t0 >= m.t - _EPS:
             j -= 1
@@ -362,25 +387,39 @@ class EkfEstimator:
             self._split(j, m.t)
         reading = history[j]
         pos = sum(1 for q in reading.measurements if q.t <= m.t + _EPS)
+        return self._record(m, latency, *self._insert(reading, pos, m, j))
+
+    def _insert(
+        self, reading: _Reading, pos: int, m: _Measurement, j: int
+    ) -> tuple[Status, float, np.ndarray, int]:
+        """Gate and apply m after reading j's predict (j = -1: the start) and its first pos
+        measurements, then replay what follows; returns status, NIS, innovation, readings replayed."""
+        history = self._history
         in_order = j == len(history) - 1 and pos == len(reading.measurements)
         if not in_order:
             self._kf.x, self._kf.P = reading.x0.copy(), reading.P0.copy()
-            self._propagate(reading)
+            if j >= 0:
+                self._propagate(reading)
             for q in reading.measurements[:pos]:
                 self._apply(q)
-        status, nis, y = self._gate_and_apply(m)
+        status, nis, y, applied = self._gate_and_apply(m)
         if status == "applied":
-            reading.measurements.insert(pos, m)
+            reading.measurements.insert(pos, applied)
             pos += 1
-        if not in_order:
-            for q in reading.measurements[pos:]:
+        if in_order:
+            return status, nis, y, 0
+        for q in reading.measurements[pos:]:
+            self._apply(q)
+        for later in history[j + 1 :]:
+            later.x0, later.P0 = self._kf.x.copy(), self._kf.P.copy()
+            self._propagate(later)
+            for q in later.measurements:
                 self._apply(q)
-            for later in history[j + 1 :]:
-                later.x0, later.P0 = self._kf.x.copy(), self._kf.P.copy()
-                self._propagate(later)
-                for q in later.measurements:
-                    self._apply(q)
-        replayed = 0 if in_order else len(history) - j
+        return status, nis, y, len(history) - j
+
+    def _record(
+        self, m: _Measurement, latency: float, status: Status, nis: float, y: np.ndarray, replayed: int
+    ) -> UpdateResult:
         result = UpdateResult(m.sensor, m.t, status, nis, tuple(float(v) for v in y[:, 0]), latency, replayed)
         self._stats[m.sensor] = self._stats[m.sensor].add(result)
         return result

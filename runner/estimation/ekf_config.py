@@ -17,7 +17,8 @@ class EkfNoise:
     """Sensor noise as the sensors' settings give it, in the units the filter uses (all >= 0).
 
     The filter's wheel model: true rim travel = s (d - e) for a reading d (m) and a scale factor s,
-    with e of variance wheel_travel_std^2 + (wheel_slip_std d)^2, white from reading to reading.
+    with e of variance wheel_travel_std^2 + wheel_loss_var |d| + (wheel_slip_std d)^2, white from
+    reading to reading.
 
     wheel_travel_std: m, std of an encoder reading's own error, whatever the distance. Quantised
         ticks: q / sqrt(6) with q = 2 pi r / ticks_per_rev (`encoder_quantisation_std`; the
@@ -26,6 +27,8 @@ class EkfNoise:
         regressor for the scale factors, which biases them towards zero (errors in variables).
     wheel_slip_std: dimensionless, std of the ground's travel about s times the wheel's turning, as
         a fraction of it, per reading (slip, scale jitter).
+    wheel_loss_var: m, variance per metre of travel of the ticks lost: a reading spanning n ticks of
+        q m loses Binomial(n, p) of them, variance n p (1 - p) q^2 = p (1 - p) q |d|.
     wheel_scale_std: dimensionless, std of each wheel's scale factor s about 1 at the start, where
         true rim travel = s * reported travel (e.g. the std of true radius / nominal radius).
     wheel_scale_rw: 1/sqrt(s), random-walk density of s: its std grows by wheel_scale_rw sqrt(T) in T s.
@@ -49,6 +52,7 @@ class EkfNoise:
     gyro_bias_rw: float
     fix_std: float
     fix_heading_std: float | None = None
+    wheel_loss_var: float = 0.0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -62,6 +66,19 @@ class EkfNoise:
 def encoder_quantisation_std(wheel_radius: float, ticks_per_rev: int) -> float:
     """wheel_travel_std (m) of a quantised encoder: q / sqrt(6), q = 2 pi wheel_radius / ticks_per_rev."""
     return 2.0 * math.pi * wheel_radius / ticks_per_rev / math.sqrt(6.0)
+
+
+def rounded_noise_var(std: float) -> float:
+    """Variance (counts^2) of rint(std z), z standard normal: the encoders' tick noise, rounded to whole
+    counts (std = 0.5 gives 0.33, not 0.25): sum over k of k^2 P(k - 1/2 < std z < k + 1/2).
+    """
+    if std == 0.0:
+        return 0.0
+
+    def cdf(x: float) -> float:
+        return 0.5 * (1.0 + math.erf(x / (std * math.sqrt(2.0))))
+
+    return 2.0 * sum(k * k * (cdf(k + 0.5) - cdf(k - 0.5)) for k in range(1, math.ceil(10.0 * std) + 2))
 
 
 def _override(description: str, strictly_positive: bool = False):
@@ -78,8 +95,14 @@ class EkfConfig(BaseModel):
     estimate_wheel_scale: bool = Field(
         False, description="augment the state with each wheel's scale factor (true / reported travel)"
     )
-    initial_position_std: float = Field(0.01, ge=0.0, description="std of the initial x and y, m")
-    initial_heading_std: float = Field(0.01, ge=0.0, description="std of the initial heading, rad")
+    initial_position_std: float = Field(
+        1e-4,
+        ge=0.0,
+        description="std of the initial x and y, m (the simulator starts at initial_pose exactly)",
+    )
+    initial_heading_std: float = Field(
+        1e-4, ge=0.0, description="std of the initial heading, rad (the simulator starts at it exactly)"
+    )
     wheel_travel_std: float | None = _override("per-wheel travel std per encoder reading, m")
     wheel_slip_std: float | None = _override("per-wheel relative travel std per reading (fraction of travel)")
     wheel_scale_std: float | None = _override("initial std of each wheel scale factor (dimensionless)")
@@ -90,12 +113,7 @@ class EkfConfig(BaseModel):
     gyro_bias_rw: float | None = _override("random walk of the gyro bias, rad/s/sqrt(s)")
     fix_std: float | None = _override("std of a fix on each of x and y, m", strictly_positive=True)
     fix_heading_std: float | None = _override("std of a fix's heading, rad", strictly_positive=True)
-    yaw_rate_mismatch_std: float = Field(
-        0.01,
-        ge=0.0,
-        description="std of a gyro reading's instantaneous rate about the mean rate of its encoder "
-        "reading (wheel acceleration within a control period), rad/s",
-    )
+    wheel_loss_var: float | None = _override("travel variance per metre from lost ticks, m")
     gate_probability: float | None = Field(
         0.997,
         gt=0.0,
@@ -105,13 +123,21 @@ class EkfConfig(BaseModel):
     gate_reset_after: int | None = Field(
         5,
         ge=1,
-        description="after this many fixes rejected in a row the next one is applied anyway, so a filter "
-        "that has drifted out of its own gate can recover; null: never",
+        description="after this many fixes rejected in a row the next one is applied anyway, with the "
+        "covariance inflated to put it on the gate, so a filter that has drifted out of its own gate "
+        "re-acquires the fixes; null: never",
     )
-    history_duration: float = Field(
-        2.0, ge=0.0, description="how far back a delayed fix can reach (must exceed the fix latency), s"
+    history_duration: float | None = Field(
+        None,
+        gt=0.0,
+        description="how far back a delayed fix can reach, s (must exceed the fix latency plus a control "
+        "period); null: the fix latency + 1 s",
     )
 
+
+#: s: a history_duration of null keeps the fix latency plus this (a fix waits up to a control period
+#: for its tick, and the reading holding its time may span an encoder period).
+HISTORY_MARGIN = 1.0
 
 _NOISE_FIELDS = tuple(f.name for f in dataclasses.fields(EkfNoise))
 

@@ -17,7 +17,13 @@ from runner.core.config import Registry, Strict
 from runner.core.drive import DriveGeometry
 from runner.core.geometry import Pose
 from runner.core.sensors import EncoderReading, FixReading, GyroReading, SensorsConfig
-from runner.estimation.ekf_config import EkfConfig, EkfNoise, encoder_quantisation_std
+from runner.estimation.ekf_config import (
+    HISTORY_MARGIN,
+    EkfConfig,
+    EkfNoise,
+    encoder_quantisation_std,
+    rounded_noise_var,
+)
 from runner.estimation.ekf_models import dead_reckoning_step
 
 
@@ -55,7 +61,7 @@ class TruthEstimator:
     last_updates: tuple = ()
 
     @classmethod
-    def build(cls, config: TruthConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+    def build(cls, config: TruthConfig, initial: Pose, geometry: DriveGeometry, sensors, track_width: float):
         return cls()
 
     def update(self, measurements: Measurements) -> Pose:
@@ -69,10 +75,11 @@ class OdometryEstimator:
     last_updates: tuple = ()
 
     @classmethod
-    def build(cls, config: OdometryConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
-        """Dead reckoning with the URDF's wheel radius and the odometry model's track width."""
-        track = odometry_track_width(geometry, sensors)
-        return cls(initial, geometry.wheel_radius, track, sensors.encoders.ticks_per_rev)
+    def build(
+        cls, config: OdometryConfig, initial: Pose, geometry: DriveGeometry, sensors, track_width: float
+    ):
+        """Dead reckoning with the URDF's wheel radius and the odometry model's track width (m)."""
+        return cls(initial, geometry.wheel_radius, track_width, sensors.encoders.ticks_per_rev)
 
     def __init__(self, initial: Pose, wheel_radius: float, track_width: float, ticks_per_rev: int):
         self.pose = initial
@@ -100,18 +107,24 @@ class EkfFusion:
     """
 
     @classmethod
-    def build(cls, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
-        return cls(config, initial, geometry, sensors)
+    def build(cls, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors, track_width: float):
+        return cls(config, initial, geometry, sensors, track_width)
 
-    def __init__(self, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
+    def __init__(
+        self,
+        config: EkfSpec,
+        initial: Pose,
+        geometry: DriveGeometry,
+        sensors: SensorsConfig,
+        track_width: float,
+    ):
         from runner.estimation.ekf import EkfEstimator  # filterpy and scipy: only when an EKF runs
 
+        if config.history_duration is None:
+            latency = sensors.fix.latency if sensors.fix else 0.0
+            config = config.model_copy(update={"history_duration": latency + HISTORY_MARGIN})
         self.ekf = EkfEstimator(
-            config,
-            ekf_noise(geometry, sensors),
-            initial,
-            geometry.wheel_radius,
-            odometry_track_width(geometry, sensors),
+            config, ekf_noise(geometry, sensors), initial, geometry.wheel_radius, track_width
         )
         self.metres_per_tick = 2.0 * math.pi * geometry.wheel_radius / sensors.encoders.ticks_per_rev
         self.last_counts: tuple[int, int] | None = None
@@ -143,24 +156,38 @@ class EkfFusion:
         return self.ekf.pose
 
 
-def ekf_noise(geometry: DriveGeometry, sensors: SensorsConfig) -> EkfNoise:
-    """The EKF's noise defaults from the sensor settings (each can be overridden in its config).
+#: Relative std of a wheel's ground travel about its rim travel per reading, on PyBullet's dry floor:
+#: the body's travel differs from the wheels' by 1.6e-5 m (std) per 0.1 s reading of 3.2 cm on
+#: circle_drift's circle (5e-4 of it), its heading by 7e-6 rad (issue 13; FACTS.md: < 0.5 mrad in 60 s).
+PYBULLET_SLIP_STD = 5e-4
 
-    Travel per reading: quantisation plus the tick noise of two count readings; 1 % slip plus the
-    lost-tick rate; the scale factors' spread and walk from the encoder errors; the gyro's and the
-    fixes' from theirs. Sensors that are absent, or settings of 0, get small positive floors.
+
+def ekf_noise(geometry: DriveGeometry, sensors: SensorsConfig) -> EkfNoise:
+    """The EKF's noise model from the sensor settings (each can be overridden in its config).
+
+    Travel per reading: quantisation (q / sqrt 6, the difference of two rounding errors) and the tick
+    noise of two count readings (rounded to whole counts: `rounded_noise_var`); lost ticks:
+    Binomial(n, p) of the n ticks a reading spans, variance p (1 - p) q per metre; slip: PyBullet's
+    (`PYBULLET_SLIP_STD`). Priors: each wheel's scale factor from the rms of its calibration error
+    (mean, per-run spread and the lost-tick share p); the gyro bias and the track width likewise from
+    the rms of their mean and spread; walks and white noise from their settings. A gyro's std must
+    be > 0: an absent or ideal one gets 1e-6 rad/s.
     """
     enc, gyro, fix = sensors.encoders, sensors.gyro, sensors.fix
     metres_per_tick = 2.0 * math.pi * geometry.wheel_radius / enc.ticks_per_rev
     quantisation = encoder_quantisation_std(geometry.wheel_radius, enc.ticks_per_rev)
+    p = enc.missed_tick_prob
     return EkfNoise(
-        wheel_travel_std=math.hypot(quantisation, math.sqrt(2.0) * enc.tick_noise * metres_per_tick),
-        wheel_slip_std=0.01 + enc.missed_tick_prob,
-        wheel_scale_std=max(0.005, *(abs(e) for e in enc.scale_error)),
+        wheel_travel_std=math.hypot(
+            quantisation, math.sqrt(2.0 * rounded_noise_var(enc.tick_noise)) * metres_per_tick
+        ),
+        wheel_slip_std=PYBULLET_SLIP_STD,
+        wheel_loss_var=p * (1.0 - p) * metres_per_tick,
+        wheel_scale_std=math.sqrt(max(e * e for e in enc.scale_error) + enc.scale_error_std**2 + p * p),
         wheel_scale_rw=enc.drift,
-        track_width_rel_std=max(0.001, abs(enc.track_width_error)),
-        gyro_std=max(1e-4, gyro.noise if gyro else 0.0),
-        gyro_bias_std=max(1e-4, abs(gyro.bias) if gyro else 0.0),
+        track_width_rel_std=math.hypot(enc.track_width_error, enc.track_width_error_std),
+        gyro_std=max(1e-6, gyro.noise if gyro else 0.0),
+        gyro_bias_std=math.hypot(gyro.bias, gyro.bias_std) if gyro else 0.0,
         gyro_bias_rw=gyro.bias_walk if gyro else 0.0,
         fix_std=max(1e-3, fix.noise if fix else 0.0),
     )
@@ -174,13 +201,20 @@ ESTIMATORS = Registry("estimator")
 
 
 def odometry_track_width(geometry: DriveGeometry, sensors: SensorsConfig) -> float:
-    """The track width the odometry model uses: the URDF's, off by the configured relative error."""
+    """The track width the odometry model uses: the URDF's, off by the (drawn) relative error."""
     return geometry.track_width * (1.0 + sensors.encoders.track_width_error)
 
 
-def build_estimator(config: Strict, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig):
-    """The estimator for `config`, starting from the known initial pose."""
-    return ESTIMATORS[config.type][1].build(config, initial, geometry, sensors)
+def build_estimator(
+    config: Strict, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig, drawn: SensorsConfig
+):
+    """The estimator for `config`, starting from the known initial pose. `sensors` are the settings
+    (what the estimator's noise model knows), `drawn` this run's draw of them (`draw_calibration`):
+    the odometry model's track width is the drawn one, which the estimator does not know.
+    """
+    return ESTIMATORS[config.type][1].build(
+        config, initial, geometry, sensors, odometry_track_width(geometry, drawn)
+    )
 
 
 ESTIMATORS.register(TruthConfig, (TruthConfig, TruthEstimator))

@@ -117,6 +117,16 @@ class RobotSpec(Strict):
         return color
 
     @model_validator(mode="after")
+    def _history_holds_the_fix_latency(self) -> RobotSpec:
+        history, fix = getattr(self.estimator, "history_duration", None), self.sensors.fix
+        if history is not None and fix is not None and not history > fix.latency + self.controller.Ts:
+            raise ValueError(
+                f"estimator.history_duration ({history:g} s) must exceed the fix latency ({fix.latency:g} s) "
+                f"plus the control period ({self.controller.Ts:g} s), or every fix is stale; null sizes it"
+            )
+        return self
+
+    @model_validator(mode="after")
     def _profile_fits_the_path(self) -> RobotSpec:
         problem = self.speed_profile.check(self.path.start_speed())
         if problem:

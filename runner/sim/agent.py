@@ -14,7 +14,7 @@ from runner.core.control import AdaptiveController
 from runner.core.drive import wheel_speeds
 from runner.core.geometry import Pose, wrap_angle
 from runner.core.seeding import stream
-from runner.core.sensors import Encoders, FixReading, Gyro, PositionFix
+from runner.core.sensors import Encoders, FixReading, Gyro, PositionFix, draw_calibration
 from runner.errors import Diverged
 from runner.estimation.estimators import NO_COVARIANCE, Measurements, build_estimator
 from runner.scenario.schema import RobotSpec, Scenario
@@ -46,11 +46,13 @@ class Agent:
         self.steps_per_tick = scenario.steps_per_tick(spec)
         start = spec.initial_pose
         self.controller = AdaptiveController(spec.controller)
+        # This run's calibration errors, drawn about the settings (the estimator knows only those).
+        sensors = draw_calibration(spec.sensors, stream(scenario.seed, spec.name, "calibration"))
         self.estimator = build_estimator(
-            spec.estimator, Pose(start.x, start.y, start.theta), body.geometry, spec.sensors
+            spec.estimator, Pose(start.x, start.y, start.theta), body.geometry, spec.sensors, sensors
         )
         self.actuator = Actuator(body, stream(scenario.seed, spec.name, "link"), 1.0 / hz)
-        sensors, seed, period = spec.sensors, scenario.seed, 1.0 / hz
+        seed, period = scenario.seed, 1.0 / hz
         self.encoder_steps = scenario.steps_per_sample(spec, sensors.encoders.rate)
         self.encoders = Encoders(
             sensors.encoders, stream(seed, spec.name, "encoders"), self.encoder_steps * period
@@ -109,7 +111,8 @@ class Agent:
         updates = self.estimator.last_updates
         fixes_done = [u for u in updates if u.sensor == "fix"]
         gyro_done = [u for u in updates if u.sensor == "gyro" and u.applied]
-        fix_nis = next((u.nis for u in reversed(fixes_done) if u.applied), np.nan)
+        gated = [u.nis for u in fixes_done if u.status != "stale"]
+        fix_nis = np.mean(gated) if gated else np.nan
         self.record[self.tick_count] = (
             t, ref.x, ref.y, ref.theta, ref.v, ref.w,
             x, y, truth.theta,
@@ -118,7 +121,8 @@ class Agent:
             out.e1, out.e2, out.e3, out.J, out.g, out.dJdt, out.g_bound,
             out.v, out.w, left, right, float(dropped), *self.actuator.applied,
             *self.latest["enc"], self.latest["gyro"], *fix,
-            sum(u.applied for u in fixes_done), sum(u.status == "rejected" for u in fixes_done), fix_nis,
+            sum(u.applied for u in fixes_done), sum(u.status == "rejected" for u in fixes_done),
+            sum(u.status == "stale" for u in fixes_done), fix_nis,
             sum(u.applied for u in gyro_done), np.mean([u.nis for u in gyro_done]) if gyro_done else np.nan,
             *(self.angles[1] if self.angles[0] == step else self.body.wheel_angles()),
             z, *quat,

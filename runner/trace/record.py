@@ -29,7 +29,8 @@ COLUMNS = (
     "enc_l", "enc_r",  # latest encoder counts
     "gyro",  # latest gyro reading, rad/s
     "fix_x", "fix_y", "fix_t",  # latest position fix delivered since the previous tick, and when it was taken
-    "fix_applied", "fix_rejected", "fix_nis",  # fixes the estimator applied / gated out this tick, last NIS
+    "fix_applied", "fix_rejected",  # fixes the estimator applied / gated out this tick
+    "fix_stale", "fix_nis",  # fixes older than its history this tick; mean NIS of the gated ones (both kinds)
     "gyro_applied", "gyro_nis",  # gyro readings the estimator applied this tick, their mean NIS
     "phi_l", "phi_r",  # true wheel angles, rad
     "z", "qx", "qy", "qz", "qw",  # rest of the true 3-D pose, for replaying in a renderer
