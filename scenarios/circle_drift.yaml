@@ -1,7 +1,9 @@
-# The product's showcase: two robots on the paper's circle with the same drifting encoders.
+# The product's showcase: two robots on the paper's circle with the same kind of drifting encoders.
 # `odometry` knows only its dead-reckoned encoders: it tracks its belief and drifts off the real
 # path. `ekf` fuses the same kind of encoders with a biased gyro and 1 Hz position fixes that arrive
-# 0.2 s late (and sometimes not at all): it stays on its path.
+# 0.2 s late (and sometimes not at all): it stays on its path. Each robot's calibration errors are
+# drawn per seed from the spreads below (the `*_std`), which is all the EKF knows of them: run it
+# with `--seeds 30` to get the Monte Carlo consistency report of the EKF (README, "The EKF").
 name: circle_drift
 seed: 7
 duration: 60
@@ -15,9 +17,8 @@ robots:
         ticks_per_rev: 1024
         tick_noise: 0.5              # ticks, std dev
         missed_tick_prob: 0.001
-        scale_error: [0.01, -0.01]   # left wheel counts 1 % fast, right 1 % slow
+        scale_error_std: 0.01        # each wheel counts ~1 % fast or slow (drawn per seed)
         drift: 0.001                 # scale-factor random walk, 1/sqrt(s)
-        track_width_error: 0.02      # the odometry model's track is 2 % too wide
     estimator: odometry
   - name: ekf
     color: blue
@@ -25,7 +26,7 @@ robots:
     path: {type: circle, radius: 1.0, period: 20, origin: [2.0, 0.0]}
     sensors:
       encoders: *drifting_encoders
-      gyro: {noise: 0.005, bias: 0.01, bias_walk: 0.0005}              # rad/s, at the control rate
+      gyro: {noise: 0.005, bias_std: 0.01, bias_walk: 0.0005}          # rad/s, at the control rate
       fix: {rate: 1, noise: 0.02, latency: 0.2, dropout_prob: 0.1}     # Hz, m, s
     estimator:
       type: ekf

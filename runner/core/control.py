@@ -13,6 +13,7 @@ from typing import Literal
 from pydantic import Field, PositiveFloat, ValidationInfo, field_validator, model_validator
 
 from runner.core.config import Strict, check_whole_physics_steps
+from runner.core.drive import DriveGeometry, wheel_speeds
 from runner.core.geometry import Pose, wrap_angle
 from runner.core.paths import Reference
 
@@ -28,7 +29,8 @@ class ControllerConfig(Strict):
     g_max: PositiveFloat = Field(200.0, description="upper bound on g")
     derivative: Literal["difference", "analytic"] = Field(
         "difference",
-        description="dJ/dt of eq 22: (J(k) - J(k-1)) / Ts, or eq 22 with the commanded velocity",
+        description="dJ/dt of eq 22: (J(k) - J(k-1)) / Ts, or eq 22 with the velocity the robot will get "
+        "(the command after the wheel-speed limit)",
     )
     Ts: PositiveFloat = Field(0.1, description="control period, s")
 
@@ -86,6 +88,17 @@ def control_law(ref: Reference, e: tuple[float, float, float], g: float, zeta: f
     return ref.v * math.cos(e3) + k1 * e1, ref.w + math.copysign(k2, ref.v) * e2 + k3 * e3
 
 
+def realised_velocity(v: float, w: float, geometry: DriveGeometry | None) -> tuple[float, float]:
+    """The body velocity (m/s, rad/s) the command (v, w) gives after the wheel-speed limit's common
+    scaling (eqs 2-3 there and back, `wheel_speeds`); the command itself without a geometry.
+    """
+    if geometry is None:
+        return v, w
+    left, right = wheel_speeds(v, w, geometry)
+    r = geometry.wheel_radius
+    return 0.5 * r * (left + right), r * (right - left) / geometry.track_width
+
+
 def cost_rate_analytic(ref: Reference, pose: Pose, e3: float, v: float, w: float) -> float:
     """Eq 22 with the robot velocity of eq 1 under the command (v, w): dJ/dt in 1/s (m^2/s, rad^2/s)."""
     dx_robot, dy_robot = v * math.cos(pose.theta), v * math.sin(pose.theta)
@@ -99,11 +112,14 @@ class AdaptiveController:
 
     State: `g`, the gain the next command will use, and `J_prev`, the previous tick's cost (None
     before the first tick). With `derivative: difference` the first tick has no previous cost and
-    takes dJ/dt = 0, so g(k + 1) = g(0) + (mu / Ts) (J(0) - J(k)) while no bound is hit.
+    takes dJ/dt = 0, so g(k + 1) = g(0) + (mu / Ts) (J(0) - J(k)) while no bound is hit. With
+    `derivative: analytic` eq 22 takes the velocity the robot will get: the command scaled by the
+    wheel-speed limit of `geometry` (the command itself when geometry is None).
     """
 
-    def __init__(self, config: ControllerConfig):
+    def __init__(self, config: ControllerConfig, geometry: DriveGeometry | None = None):
         self.config = config
+        self.geometry = geometry
         self.g = config.g_init
         self.J_prev: float | None = None
 
@@ -115,7 +131,7 @@ class AdaptiveController:
         g = self.g
         v, w = control_law(ref, e, g, cfg.zeta)
         if cfg.derivative == "analytic":
-            dJdt = cost_rate_analytic(ref, pose, e[2], v, w)
+            dJdt = cost_rate_analytic(ref, pose, e[2], *realised_velocity(v, w, self.geometry))
         else:
             dJdt = 0.0 if self.J_prev is None else (J - self.J_prev) / cfg.Ts
         self.J_prev = J

@@ -1,0 +1,122 @@
+"""Monte Carlo consistency (Bar-Shalom, Li and Kirubarajan sec. 5.4) of circle_drift's EKF robot.
+
+Physics-free: the robot drives its circle exactly (wheels turning as commanded, the ground moving
+by the wheels' rim travel: PyBullet's slip on dry floor is ~5e-4 of it), and the project's own sensor
+models (`runner.core.sensors`, with this seed's calibration drawn by `draw_calibration`) read that
+motion at the control rate. `EkfFusion` gets the readings as the engine hands them over, and each
+run is recorded in trace columns so that `runner.analysis.consistency` judges the ensemble exactly
+as it judges a batch of PyBullet runs. The filter's prior is true by construction: it derives its
+noise from the same settings the sensors draw from.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from runner.analysis.consistency import NEES_KINDS, ensemble, ensemble_metrics
+from runner.core.drive import DriveGeometry
+from runner.core.geometry import Pose, wrap_angle
+from runner.core.seeding import stream
+from runner.core.sensors import Encoders, FixReading, Gyro, PositionFix, draw_calibration
+from runner.estimation.estimators import EkfFusion, Measurements, odometry_track_width
+from runner.scenario.schema import load_scenario
+from runner.trace.record import COLUMNS, RobotTrace
+
+GEOMETRY = DriveGeometry(wheel_radius=0.05, track_width=0.28, max_wheel_speed=20.0)
+SCENARIO = "scenarios/circle_drift.yaml"
+
+
+def replay_run(spec, seed: int, duration: float) -> RobotTrace:
+    """One run of robot `spec` on its circle, recorded like the engine's agent records it."""
+    ts = spec.controller.Ts
+    sensors = draw_calibration(spec.sensors, stream(seed, spec.name, "calibration"))
+    encoders = Encoders(sensors.encoders, stream(seed, spec.name, "encoders"), ts)
+    gyro = Gyro(sensors.gyro, stream(seed, spec.name, "gyro"), ts)
+    fix = PositionFix(sensors.fix, stream(seed, spec.name, "fix"))
+    fix_every = round(1.0 / (sensors.fix.rate * ts))
+    ref = spec.path.reference(0.0, spec.speed_profile)
+    pose = Pose(ref.x, ref.y, ref.theta)
+    track = odometry_track_width(GEOMETRY, sensors)
+    fusion = EkfFusion(spec.estimator, pose, GEOMETRY, spec.sensors, track)
+    half, r = 0.5 * GEOMETRY.track_width, GEOMETRY.wheel_radius
+    rates = np.array([ref.v - ref.w * half, ref.v + ref.w * half]) / r  # wheel speeds, rad/s
+    ticks = round(duration / ts) + 1
+    data = np.full((ticks, len(COLUMNS)), np.nan)
+    col = {name: i for i, name in enumerate(COLUMNS)}
+    angles, heading_before = np.zeros(2), pose.theta
+    for k in range(ticks):
+        t = k * ts
+        if k:  # an exact arc over the tick: constant wheel speeds
+            angles = angles + rates * ts
+            ds, dth = ref.v * ts, ref.w * ts
+            chord = 2.0 * ds / dth * math.sin(0.5 * dth)
+            mid = pose.theta + 0.5 * dth
+            pose = Pose(
+                pose.x + chord * math.cos(mid), pose.y + chord * math.sin(mid), wrap_angle(pose.theta + dth)
+            )
+        readings = [encoders.read(t, tuple(angles))]
+        readings.append(gyro.read(t, wrap_angle(pose.theta - heading_before) / ts))
+        heading_before = pose.theta
+        if k % fix_every == 0:
+            fix.measure(t, pose.x, pose.y)
+        readings += fix.deliver(t)
+        est = fusion.update(Measurements(t, pose, readings))
+        P = fusion.covariance
+        done = [u for u in fusion.last_updates if u.sensor == "fix"]
+        gated = [u.nis for u in done if u.status != "stale"]
+        gyros = [u.nis for u in fusion.last_updates if u.sensor == "gyro" and u.applied]
+        row = data[k]
+        row[[col[c] for c in ("t", "x", "y", "theta", "x_est", "y_est", "theta_est")]] = (
+            t, pose.x, pose.y, pose.theta, est.x, est.y, est.theta,
+        )  # fmt: skip
+        for name, (i, j) in {"P_xx": (0, 0), "P_xy": (0, 1), "P_yy": (1, 1), "P_tt": (2, 2),
+                             "P_xt": (0, 2), "P_yt": (1, 2)}.items():  # fmt: skip
+            row[col[name]] = P[i, j]
+        row[col["fix_applied"]] = sum(u.applied for u in done)
+        row[col["fix_rejected"]] = sum(u.status == "rejected" for u in done)
+        row[col["fix_stale"]] = sum(u.status == "stale" for u in done)
+        row[col["fix_nis"]] = np.mean(gated) if gated else np.nan
+        row[col["gyro_applied"]] = len(gyros)
+        row[col["gyro_nis"]] = np.mean(gyros) if gyros else np.nan
+        assert not any(isinstance(x, FixReading) for x in fusion.waiting)
+    return RobotTrace(spec.name, data)
+
+
+@pytest.fixture(scope="module")
+def circle_drift_ekf():
+    scenario = load_scenario(SCENARIO)
+    return next(r for r in scenario.robots if r.name == "ekf")
+
+
+def test_circle_drift_ekf_is_consistent_over_30_runs(circle_drift_ekf):
+    """Issue 13's goal with N = 30 (20 s runs to stay fast): >= 90 % of ticks after settling inside
+    the ensemble 95 % bounds, time-average NEES in [2.5, 3.5], each NIS mean inside its bounds."""
+    runs = [replay_run(circle_drift_ekf, seed, 20.0) for seed in range(1, 31)]
+    metrics = ensemble_metrics(ensemble(runs))
+    print({k: v for k, v in metrics.items() if not k.endswith("bounds")})
+    assert metrics["ensemble_pose_nees_in_95"] >= 0.90
+    assert 2.5 <= metrics["ensemble_pose_nees_mean"] <= 3.5
+    for sensor in ("fix", "gyro"):
+        lo, hi = metrics[f"ensemble_{sensor}_nis_bounds"]
+        assert lo <= metrics[f"ensemble_{sensor}_nis_mean"] <= hi, sensor
+
+
+def test_an_overconfident_filter_fails_the_ensemble_test(circle_drift_ekf):
+    """The test can fail: the same runs with a gyro believed 5x better than it is."""
+    estimator = circle_drift_ekf.estimator.model_copy(update={"gyro_std": 0.001})
+    spec = circle_drift_ekf.model_copy(update={"estimator": estimator})
+    metrics = ensemble_metrics(ensemble([replay_run(spec, seed, 15.0) for seed in range(1, 11)]))
+    lo, hi = metrics["ensemble_gyro_nis_bounds"]
+    assert metrics["ensemble_gyro_nis_mean"] > hi
+
+
+def test_ensemble_bounds_are_the_chi_square_ones_for_n_runs(circle_drift_ekf):
+    ens = ensemble([replay_run(circle_drift_ekf, seed, 3.0) for seed in (1, 2)], settle_time=1.0)
+    from scipy.stats import chi2
+
+    for kind, (_, dof) in NEES_KINDS.items():
+        lo, hi = ens.nees_bounds[kind]
+        assert lo == pytest.approx(chi2.ppf(0.025, 2 * dof) / 2)
+        assert hi == pytest.approx(chi2.ppf(0.975, 2 * dof) / 2)
+    assert ens.runs == 2 and np.all(ens.t[ens.settled] >= 1.0)
