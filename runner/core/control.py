@@ -13,7 +13,6 @@ from typing import Literal
 from pydantic import Field, PositiveFloat, ValidationInfo, field_validator, model_validator
 
 from runner.core.config import Strict, check_whole_physics_steps
-from runner.core.drive import DriveGeometry, wheel_speeds
 from runner.core.geometry import Pose, wrap_angle
 from runner.core.paths import Reference
 
@@ -29,8 +28,8 @@ class ControllerConfig(Strict):
     g_max: PositiveFloat = Field(200.0, description="upper bound on g")
     derivative: Literal["difference", "analytic"] = Field(
         "difference",
-        description="dJ/dt of eq 22: (J(k) - J(k-1)) / Ts, or eq 22 with the velocity the robot will get "
-        "(the command after the wheel-speed limit)",
+        description="dJ/dt of eq 22: (J(k) - J(k-1)) / Ts, or eq 22 with the reference's velocity and "
+        "the robot's realised over the last period (not the command: see README)",
     )
     Ts: PositiveFloat = Field(0.1, description="control period, s")
 
@@ -88,19 +87,21 @@ def control_law(ref: Reference, e: tuple[float, float, float], g: float, zeta: f
     return ref.v * math.cos(e3) + k1 * e1, ref.w + math.copysign(k2, ref.v) * e2 + k3 * e3
 
 
-def realised_velocity(v: float, w: float, geometry: DriveGeometry | None) -> tuple[float, float]:
-    """The body velocity (m/s, rad/s) the command (v, w) gives after the wheel-speed limit's common
-    scaling (eqs 2-3 there and back, `wheel_speeds`); the command itself without a geometry.
+def realised_velocity(before: Pose | None, now: Pose, dt: float) -> tuple[float, float]:
+    """The body velocity (m/s, rad/s) the robot realised between two poses dt s apart, eq 1 with the
+    heading at the middle of the step: whatever the wheel-speed limit, the command link and the
+    motors made of the commands. (0, 0) without a previous pose: the robot starts at rest.
     """
-    if geometry is None:
-        return v, w
-    left, right = wheel_speeds(v, w, geometry)
-    r = geometry.wheel_radius
-    return 0.5 * r * (left + right), r * (right - left) / geometry.track_width
+    if before is None:
+        return 0.0, 0.0
+    dtheta = wrap_angle(now.theta - before.theta)
+    mid = before.theta + 0.5 * dtheta
+    v = ((now.x - before.x) * math.cos(mid) + (now.y - before.y) * math.sin(mid)) / dt
+    return v, dtheta / dt
 
 
 def cost_rate_analytic(ref: Reference, pose: Pose, e3: float, v: float, w: float) -> float:
-    """Eq 22 with the robot velocity of eq 1 under the command (v, w): dJ/dt in 1/s (m^2/s, rad^2/s)."""
+    """Eq 22 with the robot moving by eq 1 at (v, w) (m/s, rad/s): dJ/dt in 1/s (m^2/s, rad^2/s)."""
     dx_robot, dy_robot = v * math.cos(pose.theta), v * math.sin(pose.theta)
     return 2.0 * (
         (ref.x - pose.x) * (ref.dx - dx_robot) + (ref.y - pose.y) * (ref.dy - dy_robot) + e3 * (ref.w - w)
@@ -113,15 +114,16 @@ class AdaptiveController:
     State: `g`, the gain the next command will use, and `J_prev`, the previous tick's cost (None
     before the first tick). With `derivative: difference` the first tick has no previous cost and
     takes dJ/dt = 0, so g(k + 1) = g(0) + (mu / Ts) (J(0) - J(k)) while no bound is hit. With
-    `derivative: analytic` eq 22 takes the velocity the robot will get: the command scaled by the
-    wheel-speed limit of `geometry` (the command itself when geometry is None).
+    `derivative: analytic` eq 22 takes the robot velocity it realised since the previous tick
+    (`pose_prev`, the pose believed then): the commanded velocity would predict the fall of J the
+    command intends, which grows with g and, with a late link, drives g to g_max.
     """
 
-    def __init__(self, config: ControllerConfig, geometry: DriveGeometry | None = None):
+    def __init__(self, config: ControllerConfig):
         self.config = config
-        self.geometry = geometry
         self.g = config.g_init
         self.J_prev: float | None = None
+        self.pose_prev: Pose | None = None
 
     def step(self, ref: Reference, pose: Pose) -> ControlOutput:
         """One control tick: eq 7, eqs 9-16 with the current g, then eq 23 for the next g."""
@@ -131,10 +133,10 @@ class AdaptiveController:
         g = self.g
         v, w = control_law(ref, e, g, cfg.zeta)
         if cfg.derivative == "analytic":
-            dJdt = cost_rate_analytic(ref, pose, e[2], *realised_velocity(v, w, self.geometry))
+            dJdt = cost_rate_analytic(ref, pose, e[2], *realised_velocity(self.pose_prev, pose, cfg.Ts))
         else:
             dJdt = 0.0 if self.J_prev is None else (J - self.J_prev) / cfg.Ts
-        self.J_prev = J
+        self.J_prev, self.pose_prev = J, pose
         bound = 0
         if cfg.adaptive:
             g_next = g - cfg.mu * dJdt  # eq 23

@@ -45,7 +45,7 @@ class Agent:
         hz = scenario.physics_hz
         self.steps_per_tick = scenario.steps_per_tick(spec)
         start = spec.initial_pose
-        self.controller = AdaptiveController(spec.controller, body.geometry)
+        self.controller = AdaptiveController(spec.controller)
         # This run's calibration errors, drawn about the settings (the estimator knows only those).
         sensors = draw_calibration(spec.sensors, stream(scenario.seed, spec.name, "calibration"))
         self.estimator = build_estimator(
