@@ -19,6 +19,7 @@ robots:
         missed_tick_prob: 0.001
         scale_error_std: 0.01        # each wheel counts ~1 % fast or slow (drawn per seed)
         drift: 0.001                 # scale-factor random walk, 1/sqrt(s)
+        track_width_error_std: 0.02  # the odometry model's track is ~2 % off (drawn per seed)
     estimator: odometry
   - name: ekf
     color: blue
@@ -32,3 +33,4 @@ robots:
       type: ekf
       estimate_gyro_bias: true
       estimate_wheel_scale: true
+      estimate_track_width: true

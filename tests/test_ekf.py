@@ -229,9 +229,10 @@ def collect_poses(ekf, run, fixes, **kw) -> tuple[list, list, list]:
 # -- models ------------------------------------------------------------------------------------------
 
 
-def test_motion_jacobians_match_finite_differences():
-    layout = StateLayout.build(gyro_bias=True, wheel_scale=True)
-    x = np.array([[0.3], [-0.2], [2.9], [0.4], [0.01], [1.02], [0.97]])
+@pytest.mark.parametrize("track", [False, True], ids=["scales", "scales+track"])
+def test_motion_jacobians_match_finite_differences(track):
+    layout = StateLayout.build(gyro_bias=True, wheel_scale=True, track=track)
+    x = np.array([[0.3], [-0.2], [2.9], [0.4], [0.01], [1.02], [0.97]] + ([[1.03]] if track else []))
     u = (0.043, 0.061, 0.1)
     F, G, g = motion_jacobians(x, layout, *u, TRACK)
     h = 1e-7
@@ -254,7 +255,7 @@ def test_motion_jacobians_match_finite_differences():
     # g answers an error on the heading increment: a track width larger by a fraction e shrinks
     # dtheta by about e * dtheta.
     e = 1e-6
-    dtheta = (x[6, 0] * u[1] - x[5, 0] * u[0]) / TRACK
+    dtheta = (x[6, 0] * u[1] - x[5, 0] * u[0]) / TRACK * (x[7, 0] if track else 1.0)
     shift = (propagate(x, layout, *u, TRACK * (1 + e)) - propagate(x, layout, *u, TRACK)) / e
     np.testing.assert_allclose(shift, -dtheta * g, atol=1e-5)
 

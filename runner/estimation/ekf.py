@@ -161,7 +161,7 @@ class _UnicycleEKF(ExtendedKalmanFilter):
 
 
 class EkfEstimator:
-    """EKF on (x, y, theta, yaw_rate[, gyro_bias][, scale_left, scale_right]).
+    """EKF on (x, y, theta, yaw_rate[, gyro_bias][, scale_left, scale_right][, track_factor]).
 
     wheel_radius (m) is the nominal radius the readings were computed with (it turns the scale factors
     into effective radii); track_width (m) the one the odometry model assumes; t0 (s) the time of
@@ -183,7 +183,9 @@ class EkfEstimator:
     ):
         self.config = config
         self.noise = resolve_noise(config, noise)
-        self.layout = models.StateLayout.build(config.estimate_gyro_bias, config.estimate_wheel_scale)
+        self.layout = models.StateLayout.build(
+            config.estimate_gyro_bias, config.estimate_wheel_scale, config.estimate_track_width
+        )
         self.wheel_radius = wheel_radius
         self._kf = _UnicycleEKF(self.layout, track_width)
         self._kf.x, self._kf.P = self._initial_state(initial_pose)
@@ -225,6 +227,9 @@ class EkfEstimator:
         if layout.scale is not None:
             x[list(layout.scale), 0] = 1.0
             var[list(layout.scale)] = self.noise.wheel_scale_std**2
+        if layout.track is not None:
+            x[layout.track, 0] = 1.0
+            var[layout.track] = self.noise.track_width_rel_std**2
         return x, np.diag(var)
 
     # -- what the filter believes --------------------------------------------------------------------
@@ -325,10 +330,12 @@ class EkfEstimator:
         u = (reading.d_left, reading.d_right, dt)
         F, G, g = models.motion_jacobians(kf.x, self.layout, *u, kf.track_width)
         _, dtheta = models.body_increments(reading.d_left, reading.d_right, kf.track_width)
+        # A track error not in the state is taken as white noise on each heading increment.
+        track_var = 0.0 if self.layout.track is not None else (n.track_width_rel_std * dtheta) ** 2
         kf.F = F
         kf.Q = models.process_noise(
             G, g, self.layout, (reading.var_left, reading.var_right),
-            (n.track_width_rel_std * dtheta) ** 2, dt, n.gyro_bias_rw, n.wheel_scale_rw,
+            track_var, dt, n.gyro_bias_rw, n.wheel_scale_rw,
         )  # fmt: skip
         kf.predict(u)
         kf.x[models.THETA, 0] = wrap_angle(kf.x[models.THETA, 0])

@@ -95,6 +95,11 @@ class EkfConfig(BaseModel):
     estimate_wheel_scale: bool = Field(
         False, description="augment the state with each wheel's scale factor (true / reported travel)"
     )
+    estimate_track_width: bool = Field(
+        False,
+        description="augment the state with the track factor (odometry's track / true track): the track "
+        "error as the constant it is, not as white noise on each heading increment",
+    )
     initial_position_std: float = Field(
         1e-4,
         ge=0.0,

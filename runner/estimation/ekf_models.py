@@ -6,12 +6,14 @@ differences, dead reckoning against the EKF's mean); `runner.estimation.ekf` hol
 State vector, a column of shape (n, 1):
 
     x, y (m), theta (rad, wrapped to [-pi, pi)), yaw_rate (rad/s),
-    [gyro_bias (rad/s)], [scale_left, scale_right (dimensionless)]
+    [gyro_bias (rad/s)], [scale_left, scale_right (dimensionless)], [track_factor (dimensionless)]
 
 `yaw_rate` is the mean yaw rate over the last encoder reading, dtheta / dt. It carries no memory (each
 predict overwrites it from the new reading) but it is correlated with theta through the reading's
 noise, which is what lets a gyro reading correct the heading. A wheel's scale factor s relates the
-reading to the travel: true rim travel = s * reported travel (reported with the nominal radius).
+reading to the travel: true rim travel = s * reported travel (reported with the nominal radius). The
+track factor c relates the odometry's track width b to the true one: true heading increment =
+c * (rim travel right - left) / b, i.e. the filter moves on an effective track b / c (eqs 2-3).
 """
 
 from __future__ import annotations
@@ -28,24 +30,29 @@ X, Y, THETA, YAW_RATE = 0, 1, 2, 3
 
 @dataclass(frozen=True, slots=True)
 class StateLayout:
-    """Where each state lives: `bias` and `scale` (left, right) are row indices, or None if not estimated."""
+    """Where each state lives: `bias`, `scale` (left, right) and `track` are row indices, or None if not
+    estimated."""
 
     size: int
     bias: int | None
     scale: tuple[int, int] | None
     names: tuple[str, ...]
+    track: int | None = None
 
     @classmethod
-    def build(cls, gyro_bias: bool, wheel_scale: bool) -> StateLayout:
+    def build(cls, gyro_bias: bool, wheel_scale: bool, track: bool = False) -> StateLayout:
         names = ["x", "y", "theta", "yaw_rate"]
-        bias = scale = None
+        bias = scale = track_row = None
         if gyro_bias:
             bias = len(names)
             names.append("gyro_bias")
         if wheel_scale:
             scale = (len(names), len(names) + 1)
             names += ["scale_left", "scale_right"]
-        return cls(len(names), bias, scale, tuple(names))
+        if track:
+            track_row = len(names)
+            names.append("track_factor")
+        return cls(len(names), bias, scale, tuple(names), track_row)
 
 
 def body_increments(d_left: float, d_right: float, track_width: float) -> tuple[float, float]:
@@ -77,11 +84,17 @@ def _scales(x: np.ndarray, layout: StateLayout) -> tuple[float, float]:
     return float(x[layout.scale[0], 0]), float(x[layout.scale[1], 0])
 
 
+def effective_track(x: np.ndarray, layout: StateLayout, track_width: float) -> float:
+    """The track width (m) the motion model uses: the odometry's over the track factor, if estimated."""
+    return track_width if layout.track is None else track_width / float(x[layout.track, 0])
+
+
 def propagate(
     x: np.ndarray, layout: StateLayout, d_left: float, d_right: float, dt: float, track_width: float
 ) -> np.ndarray:
     """The motion model f: the state (n, 1) after one reading (d_left, d_right in m) lasting dt s."""
     s_left, s_right = _scales(x, layout)
+    track_width = effective_track(x, layout, track_width)
     ds, dtheta = body_increments(s_left * d_left, s_right * d_right, track_width)
     out = x.copy()
     out[X, 0], out[Y, 0], out[THETA, 0] = midpoint_step(x[X, 0], x[Y, 0], x[THETA, 0], ds, dtheta)
@@ -97,6 +110,7 @@ def motion_jacobians(
     how a wrong track width shows: dtheta is off by a fraction of itself).
     """
     s_left, s_right = _scales(x, layout)
+    track_width = effective_track(x, layout, track_width)
     ds, dtheta = body_increments(s_left * d_left, s_right * d_right, track_width)
     mid = x[THETA, 0] + 0.5 * dtheta
     c, s = math.cos(mid), math.sin(mid)
@@ -122,6 +136,8 @@ def motion_jacobians(
     G[:4] = travel * (s_left, s_right)
     g = np.zeros((n, 1))
     g[:4, 0] = (-0.5 * ds * s, 0.5 * ds * c, 1.0, 1.0 / dt)
+    if layout.track is not None:  # dtheta = c * raw: d dtheta / dc = dtheta / c
+        F[:, layout.track] += g[:, 0] * dtheta / float(x[layout.track, 0])
     return F, G, g
 
 
