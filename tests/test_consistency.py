@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from runner.analysis.consistency import NEES_KINDS, ensemble, ensemble_metrics
+from runner.analysis.registry import ENSEMBLE_METRICS
 from runner.core.drive import DriveGeometry
 from runner.core.geometry import Pose, wrap_angle
 from runner.core.seeding import stream
@@ -120,3 +121,4 @@ def test_ensemble_bounds_are_the_chi_square_ones_for_n_runs(circle_drift_ekf):
         assert lo == pytest.approx(chi2.ppf(0.025, 2 * dof) / 2)
         assert hi == pytest.approx(chi2.ppf(0.975, 2 * dof) / 2)
     assert ens.runs == 2 and np.all(ens.t[ens.settled] >= 1.0)
+    assert set(ENSEMBLE_METRICS) <= set(ensemble_metrics(ens))

@@ -598,3 +598,54 @@ def test_config_is_strict_and_overrides_replace_the_sensor_noise():
     ekf.predict(TS, 0.0, 0.0)
     assert ekf.update_fix(TS, TS, 0.5, 0.0).nis == pytest.approx(1.0, rel=1e-3)  # (0.5 / 0.5)^2
     assert encoder_quantisation_std(0.05, 1024) == pytest.approx(2 * math.pi * 0.05 / 1024 / math.sqrt(6))
+
+
+def test_a_fix_at_the_start_time_is_applied_on_time_or_late():
+    robot = Robot()
+    on_time = EkfEstimator(
+        EkfConfig(initial_position_std=0.05), noise_of(robot), Pose(0, 0, 0), RADIUS, TRACK
+    )
+    late = EkfEstimator(EkfConfig(initial_position_std=0.05), noise_of(robot), Pose(0, 0, 0), RADIUS, TRACK)
+    assert on_time.update_fix(0.0, 0.0, 0.03, -0.02).applied  # before any reading
+    for k in range(1, 4):
+        on_time.predict(k * TS, 0.04, 0.045)
+        late.predict(k * TS, 0.04, 0.045)
+    result = late.update_fix(3 * TS, 0.0, 0.03, -0.02)  # measured at t = 0, delivered 0.3 s late
+    assert result.applied and result.replayed == 3
+    np.testing.assert_allclose(late.state, on_time.state, atol=1e-12)
+    np.testing.assert_allclose(late.covariance, on_time.covariance, atol=1e-15)
+
+
+def test_a_drifted_overconfident_filter_reacquires_the_fixes():
+    """The filter believes it is 1 m from where it is, to 1 mm: the gate rejects the first fixes,
+    then lets one through with P inflated, and the estimate comes back and stays."""
+    robot = Robot()
+    rng = np.random.default_rng(11)
+    run = simulate(rng, robot, 400)
+    cfg = EkfConfig(initial_position_std=1e-3, gate_reset_after=3)
+    ekf = EkfEstimator(cfg, noise_of(robot), Pose(1.0, 0.0, 0.0), RADIUS, TRACK)
+    poses, _, results = collect_poses(ekf, run, fixes_every(run, rng, 5, robot.fix_std))
+    statuses = [r.status for r in results]
+    print(statuses[:8])
+    assert statuses[:3] == ["rejected"] * 3 and statuses[3] == "applied"
+    assert all(np.isfinite(r.nis) for r in results)  # rejected fixes report their NIS too
+    assert statuses[10:].count("rejected") <= 1
+    assert np.max(position_errors(poses, run)[100:]) < 0.1
+
+
+def test_history_shorter_than_the_fix_latency_is_refused_at_load(write_yaml):
+    from runner.errors import ScenarioError
+    from runner.scenario.schema import load_scenario
+
+    text = """
+name: h
+duration: 1
+robot:
+  sensors: {fix: {latency: 0.5}}
+  estimator: {type: ekf, history_duration: HISTORY}
+path: {type: circle, radius: 1.0, period: 20}
+"""
+    with pytest.raises(ScenarioError, match="history_duration"):
+        load_scenario(write_yaml(text.replace("HISTORY", "0.5")))
+    assert load_scenario(write_yaml(text.replace("HISTORY", "0.7")))
+    assert load_scenario(write_yaml(text.replace("HISTORY", "null")))

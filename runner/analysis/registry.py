@@ -15,7 +15,7 @@ from pydantic import Field, NonNegativeFloat
 from runner.core.config import Strict
 
 Better = Literal["lower", "higher", "either"]
-Scope = Literal["robot", "scenario", "disturbance"]
+Scope = Literal["robot", "scenario", "disturbance", "ensemble"]
 
 
 class Tolerance(Strict):
@@ -182,6 +182,73 @@ _TABLE = (
     ),
     ("commands_dropped", "ticks", "lower", _OTHER, "robot", "ticks whose command the control link lost"),
     (
+        "ensemble_pose_nees_in_95",
+        "1",
+        "higher",
+        _OTHER,
+        "ensemble",
+        "share of ticks after the settling time whose ensemble-average pose NEES lies inside its 95 %"
+        " bounds for N runs",
+    ),
+    (
+        "ensemble_pose_nees_mean",
+        "1",
+        "either",
+        _OTHER,
+        "ensemble",
+        "time average after the settling time of the ensemble-average pose NEES (3 if consistent)",
+    ),
+    (
+        "ensemble_position_nees_in_95",
+        "1",
+        "higher",
+        _OTHER,
+        "ensemble",
+        "share of ticks after the settling time whose ensemble-average position NEES lies inside its 95 %"
+        " bounds for N runs",
+    ),
+    (
+        "ensemble_position_nees_mean",
+        "1",
+        "either",
+        _OTHER,
+        "ensemble",
+        "time average after the settling time of the ensemble-average position NEES (2 if consistent)",
+    ),
+    (
+        "ensemble_heading_nees_in_95",
+        "1",
+        "higher",
+        _OTHER,
+        "ensemble",
+        "share of ticks after the settling time whose ensemble-average heading NEES lies inside its 95 %"
+        " bounds for N runs",
+    ),
+    (
+        "ensemble_heading_nees_mean",
+        "1",
+        "either",
+        _OTHER,
+        "ensemble",
+        "time average after the settling time of the ensemble-average heading NEES (1 if consistent)",
+    ),
+    (
+        "ensemble_fix_nis_mean",
+        "1",
+        "either",
+        _OTHER,
+        "ensemble",
+        "average fix NIS over every run and tick after the settling time (2 if consistent)",
+    ),
+    (
+        "ensemble_gyro_nis_mean",
+        "1",
+        "either",
+        _OTHER,
+        "ensemble",
+        "average gyro NIS over every run and tick after the settling time (1 if consistent)",
+    ),
+    (
         "peak_position_error",
         "m",
         "lower",
@@ -212,6 +279,8 @@ METRICS: dict[str, MetricInfo] = {row[0]: MetricInfo(*row) for row in _TABLE}
 
 #: Per-robot metrics (metrics.json's `robots.<name>` keys besides `disturbances`), in order.
 ROBOT_METRICS = tuple(name for name, m in METRICS.items() if m.scope == "robot")
+#: Monte Carlo consistency metrics of a robot over a variant's seeds (runner.analysis.consistency).
+ENSEMBLE_METRICS = tuple(name for name, m in METRICS.items() if m.scope == "ensemble")
 #: Metrics of the whole scenario.
 SCENARIO_METRICS = tuple(name for name, m in METRICS.items() if m.scope == "scenario")
 #: Metrics a criterion or a tolerance may name.
@@ -223,7 +292,12 @@ def units() -> dict[str, str]:
     return {name: m.unit for name, m in METRICS.items()}
 
 
-_SCOPE_NOTE = {"robot": "", "scenario": ", scenario-wide", "disturbance": ", per disturbance"}
+_SCOPE_NOTE = {
+    "robot": "",
+    "scenario": ", scenario-wide",
+    "disturbance": ", per disturbance",
+    "ensemble": ", per robot over a variant's seeds, in <variant>__consistency/consistency.json",
+}
 
 
 def markdown_list() -> str:

@@ -422,7 +422,7 @@ class EkfEstimator:
             self._propagate(later)
             for q in later.measurements:
                 self._apply(q)
-        return status, nis, y, len(history) - j
+        return status, nis, y, len(history) - max(j, 0)
 
     def _record(
         self, m: _Measurement, latency: float, status: Status, nis: float, y: np.ndarray, replayed: int
