@@ -5,7 +5,9 @@ over a perfect link and with every command 0.1 s and 0.2 s late, and the adaptiv
 (mu = 0.3, g_init = 30, difference form) marked where its g ended up. Kept out of scenarios/ so that
 CI's `runner check scenarios/` does not run it. Writes studies/out/gain_sweep.png and .json:
 
-    python studies/gain_sweep.py [--jobs 2] [--out studies/out]
+    python studies/gain_sweep.py [--jobs 2] [--out studies/out] [--replot]
+
+(--replot redraws the figure from the folder's gain_sweep.json without simulating.)
 """
 
 from __future__ import annotations
@@ -36,7 +38,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", type=Path, default=ROOT / "studies" / "out")
+    parser.add_argument("--replot", action="store_true", help="redraw from gain_sweep.json")
     args = parser.parse_args()
+    if args.replot:
+        table = json.loads((args.out / "gain_sweep.json").read_text(encoding="utf-8"))
+        print(f"wrote {write_gain_sweep(table, args.out / 'gain_sweep.png')}")
+        return
     keys = [(p, lat, g) for p in PATHS for lat in LATENCIES for g in (*GAINS, None)]
     jobs = [Job(case(PATHS[p], lat, g), f"{p}-{lat}-{g}", None) for p, lat, g in keys]
     results = run_jobs(jobs, args.jobs)

@@ -26,7 +26,13 @@ def write_gain_sweep(table: dict, path: Path) -> Path:
             adaptive = entry["adaptive"]
             ax.plot(adaptive["g_final"], adaptive["iae"], "*", color=color, markersize=12,
                     markeredgecolor="k", label=f"adaptive (mu 0.3, g_init 30), {label}")  # fmt: skip
-        ax.set(xscale="log", xlabel="g (1/m^2)", ylabel="IAE of the position error (m s)", title=name)
+        ax.set(
+            xscale="log",
+            yscale="log",
+            xlabel="g (1/m^2)",
+            ylabel="IAE of the position error (m s)",
+            title=name,
+        )
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="best", fontsize="x-small")
     write_atomically(path, lambda tmp: figure.savefig(tmp, format="png", metadata={"Software": None}))
