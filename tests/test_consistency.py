@@ -20,7 +20,7 @@ from runner.core.drive import DriveGeometry
 from runner.core.geometry import Pose, wrap_angle
 from runner.core.seeding import stream
 from runner.core.sensors import Encoders, FixReading, Gyro, PositionFix, draw_calibration
-from runner.estimation.estimators import EkfFusion, Measurements, odometry_track_width
+from runner.estimation.estimators import EkfFusion, Measurements, OdometryEstimator, odometry_track_width
 from runner.scenario.schema import load_scenario
 from runner.trace.record import COLUMNS, RobotTrace
 
@@ -28,8 +28,9 @@ GEOMETRY = DriveGeometry(wheel_radius=0.05, track_width=0.28, max_wheel_speed=20
 SCENARIO = "scenarios/circle_drift.yaml"
 
 
-def replay_run(spec, seed: int, duration: float) -> RobotTrace:
-    """One run of robot `spec` on its circle, recorded like the engine's agent records it."""
+def replay_run(spec, seed: int, duration: float, odometry: list | None = None) -> RobotTrace:
+    """One run of robot `spec` on its circle, recorded like the engine's agent records it; with a
+    list `odometry`, the dead-reckoned pose of the same encoder readings is appended to it per tick."""
     ts = spec.controller.Ts
     sensors = draw_calibration(spec.sensors, stream(seed, spec.name, "calibration"))
     encoders = Encoders(sensors.encoders, stream(seed, spec.name, "encoders"), ts)
@@ -40,6 +41,7 @@ def replay_run(spec, seed: int, duration: float) -> RobotTrace:
     pose = Pose(ref.x, ref.y, ref.theta)
     track = odometry_track_width(GEOMETRY, sensors)
     fusion = EkfFusion(spec.estimator, pose, GEOMETRY, spec.sensors, track)
+    dead_reckoning = OdometryEstimator(pose, GEOMETRY.wheel_radius, track, sensors.encoders.ticks_per_rev)
     half, r = 0.5 * GEOMETRY.track_width, GEOMETRY.wheel_radius
     rates = np.array([ref.v - ref.w * half, ref.v + ref.w * half]) / r  # wheel speeds, rad/s
     ticks = round(duration / ts) + 1
@@ -63,6 +65,8 @@ def replay_run(spec, seed: int, duration: float) -> RobotTrace:
             fix.measure(t, pose.x, pose.y)
         readings += fix.deliver(t)
         est = fusion.update(Measurements(t, pose, readings))
+        if odometry is not None:
+            odometry.append(dead_reckoning.update(Measurements(t, pose, readings[:1])))
         P = fusion.covariance
         done = [u for u in fusion.last_updates if u.sensor == "fix"]
         gated = [u.nis for u in done if u.status != "stale"]
@@ -122,3 +126,40 @@ def test_ensemble_bounds_are_the_chi_square_ones_for_n_runs(circle_drift_ekf):
         assert hi == pytest.approx(chi2.ppf(0.975, 2 * dof) / 2)
     assert ens.runs == 2 and np.all(ens.t[ens.settled] >= 1.0)
     assert set(ENSEMBLE_METRICS) <= set(ensemble_metrics(ens))
+
+
+SEVERE = """
+name: severe
+duration: 60
+robot:
+  sensors:
+    encoders:
+      ticks_per_rev: 48           # 6.5 mm per tick: a 0.1 s reading spans about 5 ticks
+      tick_noise: 1.0
+      missed_tick_prob: 0.05
+      scale_error: [0.04, -0.03]
+      scale_error_std: 0.02
+      drift: 0.01                 # the scales walk by ~8 % in 60 s
+      track_width_error: 0.05
+    gyro: {noise: 0.02, bias: 0.15, bias_walk: 0.005}
+    fix: {rate: 1, noise: 0.05, latency: 1.5, dropout_prob: 0.3, dropout_windows: [[5, 28], [30, 58]]}
+  estimator: {type: ekf, estimate_gyro_bias: true, estimate_wheel_scale: true, estimate_track_width: true}
+path: {type: circle, radius: 1.0, period: 20}
+"""
+
+
+def test_under_severe_faults_the_ekf_is_never_much_worse_than_odometry_on_the_same_encoders(write_yaml):
+    """Every fault at once, fixes missing 50 of 60 s. "Much worse" is more than 1.25 x odometry's
+    error + 0.1 m; checked per run for the RMS and the final estimation error, on the same readings."""
+    spec = load_scenario(write_yaml(SEVERE)).robots[0]
+    rows = []
+    for seed in range(1, 9):
+        odometry: list = []
+        run = replay_run(spec, seed, 60.0, odometry)
+        ekf = np.hypot(run["x_est"] - run["x"], run["y_est"] - run["y"])
+        odo = np.hypot([p.x for p in odometry] - run["x"], [p.y for p in odometry] - run["y"])
+        rows.append((np.sqrt(np.mean(ekf**2)), ekf[-1], np.sqrt(np.mean(odo**2)), odo[-1]))
+    print("EKF rms, final; odometry rms, final (m):", np.round(rows, 3).tolist())
+    for ekf_rms, ekf_final, odo_rms, odo_final in rows:
+        assert ekf_rms <= 1.25 * odo_rms + 0.1
+        assert ekf_final <= 1.25 * odo_final + 0.1

@@ -142,6 +142,7 @@ class _Reading:
     x0: np.ndarray
     P0: np.ndarray
     measurements: list[_Measurement] = field(default_factory=list)
+    input_terms: list = field(default_factory=list)  # per wheel (variance, dP'/dd, G column): see _debias
 
 
 class _UnicycleEKF(ExtendedKalmanFilter):
@@ -332,6 +333,7 @@ class EkfEstimator:
         _, dtheta = models.body_increments(reading.d_left, reading.d_right, kf.track_width)
         # A track error not in the state is taken as white noise on each heading increment.
         track_var = 0.0 if self.layout.track is not None else (n.track_width_rel_std * dtheta) ** 2
+        reading.input_terms = self._input_terms(reading, F, G)
         kf.F = F
         kf.Q = models.process_noise(
             G, g, self.layout, (reading.var_left, reading.var_right),
@@ -340,18 +342,69 @@ class EkfEstimator:
         kf.predict(u)
         kf.x[models.THETA, 0] = wrap_angle(kf.x[models.THETA, 0])
 
-    def _apply(self, m: _Measurement) -> None:
-        """filterpy's update (Joseph form), then the heading wrapped back into [-pi, pi)."""
+    def _input_terms(self, reading: _Reading, F: np.ndarray, G: np.ndarray) -> list:
+        """Per wheel i: the variance of its reading's own error (quantisation, tick noise, lost
+        ticks: not the slip, which is on the ground's side), dP'/dd_i = dF_i P F^T + F P dF_i^T (the
+        prior's covariance through the Jacobian's dependence on the noisy reading; dF_i by central
+        differences) and G's column i. Taken at the state and covariance before the predict."""
+        kf, h = self._kf, 1e-6
+        u = [reading.d_left, reading.d_right, reading.t1 - reading.t0]
+        slip = self.noise.wheel_slip_std
+        own = [
+            max(0.0, v - (slip * d) ** 2) for v, d in ((reading.var_left, u[0]), (reading.var_right, u[1]))
+        ]
+        terms = []
+        for i, var in enumerate(own):
+            up, down = list(u), list(u)
+            up[i] += h
+            down[i] -= h
+            dF = (
+                models.motion_jacobians(kf.x, self.layout, *up, kf.track_width)[0]
+                - models.motion_jacobians(kf.x, self.layout, *down, kf.track_width)[0]
+            ) / (2.0 * h)
+            FPdF = F @ kf.P @ dF.T
+            terms.append((var, FPdF.T + FPdF, G[:, [i]]))
+        return terms
+
+    def _debias(self, m: _Measurement, reading: _Reading | None) -> np.ndarray | None:
+        """First-order bias of a gyro update from its reading's noise (errors in variables).
+
+        The gain K depends on the reading d through the Jacobian F (its scale and track columns
+        are proportional to d), and the innovation holds -H G n for the reading's noise n: so
+        E[K y] = -sum_i var_i (dK/dd_i) H G_i, with dK = dP' H^T S^-1 - K dS S^-1, dS = H dP' H^T.
+        Uncorrected it pulls the scale factors towards zero by about P_ss var / (S (b dt)^2) per
+        update, which matters when the per-reading noise is large (coarse encoders, lost ticks).
+        Returns the correction to add after the update (None for other measurements).
+        """
+        if m.sensor != "gyro" or reading is None or not reading.input_terms:
+            return None
+        P, H = self._kf.P, m.H
+        S_inv = np.linalg.inv(H @ P @ H.T + m.R)
+        K = P @ H.T @ S_inv
+        correction = np.zeros((self.layout.size, 1))
+        for var, dP, G_i in reading.input_terms:
+            dK = dP @ H.T @ S_inv - K @ (H @ dP @ H.T) @ S_inv
+            correction += var * (dK @ (H @ G_i))
+        return correction
+
+    def _apply(self, m: _Measurement, reading: _Reading | None = None) -> None:
+        """filterpy's update (Joseph form), the errors-in-variables correction of a gyro update
+        (`_debias`, for the reading it belongs to), then the heading wrapped back into [-pi, pi)."""
         kf = self._kf
+        correction = self._debias(m, reading)
         if m.inflate != 1.0:
             kf.P = kf.P * m.inflate
         kf.update(
             m.z, models.constant_jacobian, models.linear_measurement, R=m.R,
             args=(m.H,), hx_args=(m.H,), residual=m.residual,
         )  # fmt: skip
+        if correction is not None:
+            kf.x = kf.x + correction
         kf.x[models.THETA, 0] = wrap_angle(kf.x[models.THETA, 0])
 
-    def _gate_and_apply(self, m: _Measurement) -> tuple[Status, float, np.ndarray, _Measurement]:
+    def _gate_and_apply(
+        self, m: _Measurement, reading: _Reading | None
+    ) -> tuple[Status, float, np.ndarray, _Measurement]:
         """Gate m, apply it if it passes (or re-acquire, see the module docstring); returns the status,
         the NIS and innovation before the update, and m as applied (with its inflation)."""
         kf = self._kf
@@ -373,7 +426,7 @@ class EkfEstimator:
             m = dataclasses.replace(m, inflate=inflate)
         if m.gated:
             self._rejected_in_a_row = 0
-        self._apply(m)
+        self._apply(m, reading)
         return "applied", nis, y, m
 
     def _process(self, m: _Measurement, latency: float) -> UpdateResult:
@@ -408,20 +461,20 @@ class EkfEstimator:
             if j >= 0:
                 self._propagate(reading)
             for q in reading.measurements[:pos]:
-                self._apply(q)
-        status, nis, y, applied = self._gate_and_apply(m)
+                self._apply(q, reading)
+        status, nis, y, applied = self._gate_and_apply(m, reading)
         if status == "applied":
             reading.measurements.insert(pos, applied)
             pos += 1
         if in_order:
             return status, nis, y, 0
         for q in reading.measurements[pos:]:
-            self._apply(q)
+            self._apply(q, reading)
         for later in history[j + 1 :]:
             later.x0, later.P0 = self._kf.x.copy(), self._kf.P.copy()
             self._propagate(later)
             for q in later.measurements:
-                self._apply(q)
+                self._apply(q, later)
         return status, nis, y, len(history) - max(j, 0)
 
     def _record(

@@ -23,8 +23,9 @@ class EkfNoise:
     wheel_travel_std: m, std of an encoder reading's own error, whatever the distance. Quantised
         ticks: q / sqrt(6) with q = 2 pi r / ticks_per_rev (`encoder_quantisation_std`; the
         difference of two rounding errors, treated as white, which overstates it since rounding does
-        not accumulate). Keep it small against the travel per reading: a noisy reading is a noisy
-        regressor for the scale factors, which biases them towards zero (errors in variables).
+        not accumulate). A noisy reading is a noisy regressor for the scale factors, which biases
+        them towards zero (errors in variables); the filter removes that bias to first order
+        (`EkfEstimator._debias`).
     wheel_slip_std: dimensionless, std of the ground's travel about s times the wheel's turning, as
         a fraction of it, per reading (slip, scale jitter).
     wheel_loss_var: m, variance per metre of travel of the ticks lost: a reading spanning n ticks of
