@@ -46,8 +46,9 @@ def _save(path: Path, ens: Ensemble, panels: list, title: str) -> None:
     for ax, (label, values, lo, hi, dof) in zip(axes, panels, strict=True):
         shown = np.isfinite(values)
         ax.plot(ens.t[shown], values[shown], color="C0", linewidth=1.0, label="ensemble average")
-        ax.plot(ens.t, lo, color="C3", linestyle="--", linewidth=0.8, label="95 % bounds")
-        ax.plot(ens.t, hi, color="C3", linestyle="--", linewidth=0.8)
+        # NIS bounds exist only at ticks with samples (they depend on how many runs had one there).
+        ax.plot(ens.t[shown], lo[shown], color="C3", linestyle="--", linewidth=0.8, label="95 % bounds")
+        ax.plot(ens.t[shown], hi[shown], color="C3", linestyle="--", linewidth=0.8)
         ax.axhline(dof, color="0.5", linewidth=0.8)
         ax.axvline(ens.settle_time, color="0.7", linestyle=":", linewidth=0.8, label="settling time")
         ax.set(ylabel=label)
