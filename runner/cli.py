@@ -205,7 +205,7 @@ def _batch(args, loaded) -> int:
 
     from runner.analysis.baselines import load_baseline, write_baseline
     from runner.analysis.verdict import decide
-    from runner.batch.jobs import comparison_figures, jobs_for, run_jobs, variants
+    from runner.batch.jobs import comparison_figures, consistency_reports, jobs_for, run_jobs, variants
     from runner.batch.signals import stop_request
     from runner.report.formats import json_report, junit, markdown, table, write_report
     from runner.results import remove_stale_staging
@@ -227,6 +227,8 @@ def _batch(args, loaded) -> int:
         if stop.signum is None:
             for folder in sorted({p.parent for p in comparison_figures(scenarios, results, args.out)}):
                 print(f"comparison figures -> {folder}/")
+            for folder in sorted({p.parent for p in consistency_reports(scenarios, results, args.out)}):
+                print(f"Monte Carlo consistency -> {folder}/")
         baselines = None
         if args.command == "check":
             baselines = {s.name: load_baseline(baselines_dir / f"{s.name}.json") for s in scenarios}

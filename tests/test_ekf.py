@@ -229,9 +229,10 @@ def collect_poses(ekf, run, fixes, **kw) -> tuple[list, list, list]:
 # -- models ------------------------------------------------------------------------------------------
 
 
-def test_motion_jacobians_match_finite_differences():
-    layout = StateLayout.build(gyro_bias=True, wheel_scale=True)
-    x = np.array([[0.3], [-0.2], [2.9], [0.4], [0.01], [1.02], [0.97]])
+@pytest.mark.parametrize("track", [False, True], ids=["scales", "scales+track"])
+def test_motion_jacobians_match_finite_differences(track):
+    layout = StateLayout.build(gyro_bias=True, wheel_scale=True, track=track)
+    x = np.array([[0.3], [-0.2], [2.9], [0.4], [0.01], [1.02], [0.97]] + ([[1.03]] if track else []))
     u = (0.043, 0.061, 0.1)
     F, G, g = motion_jacobians(x, layout, *u, TRACK)
     h = 1e-7
@@ -254,7 +255,7 @@ def test_motion_jacobians_match_finite_differences():
     # g answers an error on the heading increment: a track width larger by a fraction e shrinks
     # dtheta by about e * dtheta.
     e = 1e-6
-    dtheta = (x[6, 0] * u[1] - x[5, 0] * u[0]) / TRACK
+    dtheta = (x[6, 0] * u[1] - x[5, 0] * u[0]) / TRACK * (x[7, 0] if track else 1.0)
     shift = (propagate(x, layout, *u, TRACK * (1 + e)) - propagate(x, layout, *u, TRACK)) / e
     np.testing.assert_allclose(shift, -dtheta * g, atol=1e-5)
 
@@ -286,7 +287,6 @@ def test_average_nees_and_nis_within_chi_square_bounds(augmented):
         estimate_wheel_scale=augmented,
         initial_position_std=0.05,
         initial_heading_std=0.05,
-        yaw_rate_mismatch_std=0.0,
     )
     rng = np.random.default_rng(1)
     pose_nees, state_nees = np.zeros((runs, ticks)), np.zeros((runs, ticks))
@@ -339,7 +339,7 @@ def test_heading_crossing_pi_repeatedly_does_not_upset_it():
     crossings, straddling, rejected, fixes, worst, jump, values = [], [], 0, 0, 0.0, 0.0, []
     for _ in range(runs):
         run = simulate(rng, robot, 600, command=spinning, start=(0.0, 0.0, 3.0))
-        ekf = EkfEstimator(EkfConfig(yaw_rate_mismatch_std=0.0), noise, Pose(0.0, 0.0, 3.0), RADIUS, TRACK)
+        ekf = EkfEstimator(EkfConfig(), noise, Pose(0.0, 0.0, 3.0), RADIUS, TRACK)
         thetas, errors = [], []
         for k in range(1, len(run.t)):
             t = run.t[k]
@@ -450,7 +450,9 @@ def test_dropout_grows_the_covariance_and_the_next_fix_shrinks_it():
     # Not monotonic: turning can undo cross-track error correlated with heading error.
     assert np.all(std[200:399] > last)
     assert end > 4 * last
-    assert back < 0.3 * end
+    # The fix shrinks it to what one fix can give: (P^-1 + R^-1)^-1 on position (one predict before).
+    fused = np.linalg.inv(np.linalg.inv(covs[398][:2, :2]) + np.eye(2) / robot.fix_std**2)
+    assert back == pytest.approx(math.sqrt(np.trace(fused)), rel=0.01)
     assert nees(poses[398], covs[398][:3, :3], run.pose(399)) < 16.3  # chi-square(3) 99.9 %
 
 
@@ -596,3 +598,54 @@ def test_config_is_strict_and_overrides_replace_the_sensor_noise():
     ekf.predict(TS, 0.0, 0.0)
     assert ekf.update_fix(TS, TS, 0.5, 0.0).nis == pytest.approx(1.0, rel=1e-3)  # (0.5 / 0.5)^2
     assert encoder_quantisation_std(0.05, 1024) == pytest.approx(2 * math.pi * 0.05 / 1024 / math.sqrt(6))
+
+
+def test_a_fix_at_the_start_time_is_applied_on_time_or_late():
+    robot = Robot()
+    on_time = EkfEstimator(
+        EkfConfig(initial_position_std=0.05), noise_of(robot), Pose(0, 0, 0), RADIUS, TRACK
+    )
+    late = EkfEstimator(EkfConfig(initial_position_std=0.05), noise_of(robot), Pose(0, 0, 0), RADIUS, TRACK)
+    assert on_time.update_fix(0.0, 0.0, 0.03, -0.02).applied  # before any reading
+    for k in range(1, 4):
+        on_time.predict(k * TS, 0.04, 0.045)
+        late.predict(k * TS, 0.04, 0.045)
+    result = late.update_fix(3 * TS, 0.0, 0.03, -0.02)  # measured at t = 0, delivered 0.3 s late
+    assert result.applied and result.replayed == 3
+    np.testing.assert_allclose(late.state, on_time.state, atol=1e-12)
+    np.testing.assert_allclose(late.covariance, on_time.covariance, atol=1e-15)
+
+
+def test_a_drifted_overconfident_filter_reacquires_the_fixes():
+    """The filter believes it is 1 m from where it is, to 1 mm: the gate rejects the first fixes,
+    then lets one through with P inflated, and the estimate comes back and stays."""
+    robot = Robot()
+    rng = np.random.default_rng(11)
+    run = simulate(rng, robot, 400)
+    cfg = EkfConfig(initial_position_std=1e-3, gate_reset_after=3)
+    ekf = EkfEstimator(cfg, noise_of(robot), Pose(1.0, 0.0, 0.0), RADIUS, TRACK)
+    poses, _, results = collect_poses(ekf, run, fixes_every(run, rng, 5, robot.fix_std))
+    statuses = [r.status for r in results]
+    print(statuses[:8])
+    assert statuses[:3] == ["rejected"] * 3 and statuses[3] == "applied"
+    assert all(np.isfinite(r.nis) for r in results)  # rejected fixes report their NIS too
+    assert statuses[10:].count("rejected") <= 1
+    assert np.max(position_errors(poses, run)[100:]) < 0.1
+
+
+def test_history_shorter_than_the_fix_latency_is_refused_at_load(write_yaml):
+    from runner.errors import ScenarioError
+    from runner.scenario.schema import load_scenario
+
+    text = """
+name: h
+duration: 1
+robot:
+  sensors: {fix: {latency: 0.5}}
+  estimator: {type: ekf, history_duration: HISTORY}
+path: {type: circle, radius: 1.0, period: 20}
+"""
+    with pytest.raises(ScenarioError, match="history_duration"):
+        load_scenario(write_yaml(text.replace("HISTORY", "0.5")))
+    assert load_scenario(write_yaml(text.replace("HISTORY", "0.7")))
+    assert load_scenario(write_yaml(text.replace("HISTORY", "null")))

@@ -19,12 +19,12 @@ from pathlib import Path
 
 from runner.analysis.verdict import SeedRun, Variant
 from runner.api import run
-from runner.batch.plan import folder_names
+from runner.batch.plan import consistency_folder, folder_names
 from runner.batch.pool import run_pool
 from runner.batch.signals import StopRequest
 from runner.errors import RobotModelError
 from runner.progress import bar
-from runner.results import remove_stale_staging
+from runner.results import remove_stale_staging, write_atomically
 from runner.scenario.schema import Scenario
 
 
@@ -183,4 +183,37 @@ def comparison_figures(scenarios: list[Scenario], results: list[JobResult], out_
     for group, traces in groups.items():
         if len(traces) > 1:
             written += write_comparison_figures(traces, out_root / f"compare-{group}")
+    return written
+
+
+def consistency_reports(scenarios: list[Scenario], results: list[JobResult], out_root: Path) -> list[Path]:
+    """Monte Carlo consistency (issue 13) of every variant run with two or more seeds, for each robot
+    whose estimator has a covariance: `out_root/<variant>__consistency/consistency.json` with the
+    ensemble metrics of `runner.analysis.consistency`, and its figures when the scenario wants them."""
+    import json
+
+    from runner.analysis.consistency import ensemble, ensemble_metrics, has_covariance
+    from runner.trace.record import Trace
+
+    written = []
+    for scenario in scenarios:
+        mine = sorted((r for r in results if r.group == scenario.name and r.out_dir), key=lambda r: r.seed)
+        traces = [Trace.load_npz(Path(r.out_dir) / "trace.npz") for r in mine]
+        names = [r.name for r in traces[0].robots if has_covariance(r)] if len(traces) > 1 else []
+        if not names:
+            continue
+        folder = out_root / consistency_folder(scenario.name)
+        folder.mkdir(parents=True, exist_ok=True)
+        report = {}
+        for name in names:
+            ens = ensemble([trace.robot(name) for trace in traces])
+            report[name] = ensemble_metrics(ens)
+            if scenario.figures:
+                from runner.figures.consistency import write_consistency_figures
+
+                written += write_consistency_figures(ens, folder)
+        path = folder / "consistency.json"
+        text = json.dumps({"variant": scenario.name, "robots": report}, indent=2) + "\n"
+        write_atomically(path, lambda tmp, text=text: tmp.write_text(text, encoding="utf-8"))
+        written.append(path)
     return written

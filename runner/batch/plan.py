@@ -2,8 +2,8 @@
 
 A results folder name is an identity: two runs of one batch that would write the same
 `--out/<name>/` (two files with one `name:`, a matrix `[0.1, "0.1"]`, a seed suffix that another
-scenario's name spells out, a `compare-<group>` folder, the batch's `report/`) are refused, naming
-both files.
+scenario's name spells out, a `compare-<group>` folder, a `<name>__consistency` report, the batch's
+`report/`) are refused, naming both files.
 """
 
 from __future__ import annotations
@@ -17,12 +17,22 @@ from runner.scenario.schema import Scenario
 REPORT_FOLDER = "report"
 
 
+def consistency_folder(name: str) -> str:
+    """The folder of a variant's Monte Carlo consistency report (when it runs two or more seeds)."""
+    return f"{name}__consistency"
+
+
 def folder_names(scenario: Scenario, seeds: int | None) -> list[str]:
     """The results folders one variant writes: its name, or one `<name>__seed=N` per seed."""
     count = seeds or scenario.seeds
     if count == 1:
         return [scenario.name]
     return [f"{scenario.name}__seed={scenario.seed + i}" for i in range(count)]
+
+
+def _reports_of(scenario: Scenario, seeds: int | None) -> list[str]:
+    """The folders a variant's batch-level reports write: its Monte Carlo consistency with 2+ seeds."""
+    return [consistency_folder(scenario.name)] if (seeds or scenario.seeds) > 1 else []
 
 
 def name_problems(loaded: list[tuple[Path, Scenario]], seeds: int | None) -> list[str]:
@@ -32,7 +42,7 @@ def name_problems(loaded: list[tuple[Path, Scenario]], seeds: int | None) -> lis
     claims += [
         (("variant", i), path, f"name {scenario.name}", folder)
         for i, (path, scenario) in enumerate(loaded)
-        for folder in folder_names(scenario, seeds)
+        for folder in folder_names(scenario, seeds) + _reports_of(scenario, seeds)
     ]
     claims += [
         (("group", scenario.group), path, f"group {scenario.group}", f"compare-{scenario.group}")

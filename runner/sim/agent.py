@@ -14,7 +14,7 @@ from runner.core.control import AdaptiveController
 from runner.core.drive import wheel_speeds
 from runner.core.geometry import Pose, wrap_angle
 from runner.core.seeding import stream
-from runner.core.sensors import Encoders, FixReading, Gyro, PositionFix
+from runner.core.sensors import Encoders, FixReading, Gyro, PositionFix, draw_calibration
 from runner.errors import Diverged
 from runner.estimation.estimators import NO_COVARIANCE, Measurements, build_estimator
 from runner.scenario.schema import RobotSpec, Scenario
@@ -47,12 +47,14 @@ class Agent:
         self.steps_per_tick = scenario.steps_per_tick(spec)
         start = spec.initial_pose
         self.controller = AdaptiveController(spec.controller)
+        # This run's calibration errors, drawn about the settings (the estimator knows only those).
+        sensors = draw_calibration(spec.sensors, stream(scenario.seed, spec.name, "calibration"))
         self.estimator = build_estimator(
-            spec.estimator, Pose(start.x, start.y, start.theta), body.geometry, spec.sensors
+            spec.estimator, Pose(start.x, start.y, start.theta), body.geometry, spec.sensors, sensors
         )
         self.actuator = Actuator(body, stream(scenario.seed, spec.name, "link"), 1.0 / hz)
         self.effects = RobotHandle(body, self.actuator, hz)  # what disturbances act through
-        sensors, seed, period = spec.sensors, scenario.seed, 1.0 / hz
+        seed, period = scenario.seed, 1.0 / hz
         self.encoder_steps = scenario.steps_per_sample(spec, sensors.encoders.rate)
         self.encoders = Encoders(
             sensors.encoders, stream(seed, spec.name, "encoders"), self.encoder_steps * period
@@ -117,7 +119,8 @@ class Agent:
         updates = self.estimator.last_updates
         fixes_done = [u for u in updates if u.sensor == "fix"]
         gyro_done = [u for u in updates if u.sensor == "gyro" and u.applied]
-        fix_nis = next((u.nis for u in reversed(fixes_done) if u.applied), np.nan)
+        gated = [u.nis for u in fixes_done if u.status != "stale"]  # rejected fixes' NIS too
+        fix_nis = np.mean(gated) if gated else np.nan
         phi_l, phi_r = self.angles[1] if self.angles[0] == step else self.body.wheel_angles()
         (enc_l, enc_r), (wl_motor, wr_motor) = self.latest["enc"], self.body.motor_targets
         qx, qy, qz, qw = quat
@@ -131,7 +134,8 @@ class Agent:
             wl_motor=wl_motor, wr_motor=wr_motor, enc_l=enc_l, enc_r=enc_r, gyro=self.latest["gyro"],
             fix_x=fix[0], fix_y=fix[1], fix_t=fix[2],
             fix_applied=sum(u.applied for u in fixes_done),
-            fix_rejected=sum(u.status == "rejected" for u in fixes_done), fix_nis=fix_nis,
+            fix_rejected=sum(u.status == "rejected" for u in fixes_done),
+            fix_stale=sum(u.status == "stale" for u in fixes_done), fix_nis=fix_nis,
             gyro_applied=sum(u.applied for u in gyro_done),
             gyro_nis=np.mean([u.nis for u in gyro_done]) if gyro_done else np.nan,
             phi_l=phi_l, phi_r=phi_r, z=z, qx=qx, qy=qy, qz=qz, qw=qw,

@@ -32,7 +32,8 @@ COLUMNS = (
     "enc_l", "enc_r",  # latest encoder counts
     "gyro",  # latest gyro reading, rad/s
     "fix_x", "fix_y", "fix_t",  # latest position fix delivered since the previous tick, and when it was taken
-    "fix_applied", "fix_rejected", "fix_nis",  # fixes the estimator applied / gated out this tick, last NIS
+    "fix_applied", "fix_rejected",  # fixes the estimator applied / gated out this tick
+    "fix_stale", "fix_nis",  # fixes older than its history this tick; mean NIS of the gated ones (both kinds)
     "gyro_applied", "gyro_nis",  # gyro readings the estimator applied this tick, their mean NIS
     "phi_l", "phi_r",  # true wheel angles, rad
     "z", "qx", "qy", "qz", "qw",  # rest of the true 3-D pose, for replaying in a renderer
@@ -43,9 +44,10 @@ COLUMN = {name: index for index, name in enumerate(COLUMNS)}
 
 #: The trace.npz format this runner writes. 1 (no `version` in the meta): the 50 COLUMNS, with
 #: wl_motor, wr_motor recorded before the motors' speed limit. 2: the meta holds `version`; the motor
-#: columns hold what the motors got. A reader takes any version up to its own (columns it does not
-#: know are dropped, columns the file lacks are NaN) and refuses newer ones.
-TRACE_FORMAT = 2
+#: columns hold what the motors got. 3: `fix_stale` added; `fix_nis` is the mean NIS of every gated fix
+#: of the tick (applied or rejected), was the last applied one's. A reader takes any version up to its
+#: own (columns it does not know are dropped, columns the file lacks are NaN) and refuses newer ones.
+TRACE_FORMAT = 3
 
 #: The columns of timeseries.csv, in order: the trace's, then the labels of the robot's disturbance
 #: events since its previous tick ("; "-separated, empty when none).

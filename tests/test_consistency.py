@@ -1,0 +1,165 @@
+"""Monte Carlo consistency (Bar-Shalom, Li and Kirubarajan sec. 5.4) of circle_drift's EKF robot.
+
+Physics-free: the robot drives its circle exactly (wheels turning as commanded, the ground moving
+by the wheels' rim travel: PyBullet's slip on dry floor is ~5e-4 of it), and the project's own sensor
+models (`runner.core.sensors`, with this seed's calibration drawn by `draw_calibration`) read that
+motion at the control rate. `EkfFusion` gets the readings as the engine hands them over, and each
+run is recorded in trace columns so that `runner.analysis.consistency` judges the ensemble exactly
+as it judges a batch of PyBullet runs. The filter's prior is true by construction: it derives its
+noise from the same settings the sensors draw from.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from runner.analysis.consistency import NEES_KINDS, ensemble, ensemble_metrics
+from runner.analysis.registry import ENSEMBLE_METRICS
+from runner.core.drive import DriveGeometry
+from runner.core.geometry import Pose, wrap_angle
+from runner.core.seeding import stream
+from runner.core.sensors import Encoders, FixReading, Gyro, PositionFix, draw_calibration
+from runner.estimation.estimators import EkfFusion, Measurements, OdometryEstimator, odometry_track_width
+from runner.scenario.schema import load_scenario
+from runner.trace.record import COLUMNS, RobotTrace
+
+GEOMETRY = DriveGeometry(wheel_radius=0.05, track_width=0.28, max_wheel_speed=20.0)
+SCENARIO = "scenarios/circle_drift.yaml"
+
+
+def replay_run(spec, seed: int, duration: float, odometry: list | None = None) -> RobotTrace:
+    """One run of robot `spec` on its circle, recorded like the engine's agent records it; with a
+    list `odometry`, the dead-reckoned pose of the same encoder readings is appended to it per tick."""
+    ts = spec.controller.Ts
+    sensors = draw_calibration(spec.sensors, stream(seed, spec.name, "calibration"))
+    encoders = Encoders(sensors.encoders, stream(seed, spec.name, "encoders"), ts)
+    gyro = Gyro(sensors.gyro, stream(seed, spec.name, "gyro"), ts)
+    fix = PositionFix(sensors.fix, stream(seed, spec.name, "fix"))
+    fix_every = round(1.0 / (sensors.fix.rate * ts))
+    ref = spec.path.reference(0.0, spec.speed_profile)
+    pose = Pose(ref.x, ref.y, ref.theta)
+    track = odometry_track_width(GEOMETRY, sensors)
+    fusion = EkfFusion(spec.estimator, pose, GEOMETRY, spec.sensors, track)
+    dead_reckoning = OdometryEstimator(pose, GEOMETRY.wheel_radius, track, sensors.encoders.ticks_per_rev)
+    half, r = 0.5 * GEOMETRY.track_width, GEOMETRY.wheel_radius
+    rates = np.array([ref.v - ref.w * half, ref.v + ref.w * half]) / r  # wheel speeds, rad/s
+    ticks = round(duration / ts) + 1
+    data = np.full((ticks, len(COLUMNS)), np.nan)
+    col = {name: i for i, name in enumerate(COLUMNS)}
+    angles, heading_before = np.zeros(2), pose.theta
+    for k in range(ticks):
+        t = k * ts
+        if k:  # an exact arc over the tick: constant wheel speeds
+            angles = angles + rates * ts
+            ds, dth = ref.v * ts, ref.w * ts
+            chord = 2.0 * ds / dth * math.sin(0.5 * dth)
+            mid = pose.theta + 0.5 * dth
+            pose = Pose(
+                pose.x + chord * math.cos(mid), pose.y + chord * math.sin(mid), wrap_angle(pose.theta + dth)
+            )
+        readings = [encoders.read(t, tuple(angles))]
+        readings.append(gyro.read(t, wrap_angle(pose.theta - heading_before) / ts))
+        heading_before = pose.theta
+        if k % fix_every == 0:
+            fix.measure(t, pose.x, pose.y)
+        readings += fix.deliver(t)
+        est = fusion.update(Measurements(t, pose, readings))
+        if odometry is not None:
+            odometry.append(dead_reckoning.update(Measurements(t, pose, readings[:1])))
+        P = fusion.covariance
+        done = [u for u in fusion.last_updates if u.sensor == "fix"]
+        gated = [u.nis for u in done if u.status != "stale"]
+        gyros = [u.nis for u in fusion.last_updates if u.sensor == "gyro" and u.applied]
+        row = data[k]
+        row[[col[c] for c in ("t", "x", "y", "theta", "x_est", "y_est", "theta_est")]] = (
+            t, pose.x, pose.y, pose.theta, est.x, est.y, est.theta,
+        )  # fmt: skip
+        for name, (i, j) in {"P_xx": (0, 0), "P_xy": (0, 1), "P_yy": (1, 1), "P_tt": (2, 2),
+                             "P_xt": (0, 2), "P_yt": (1, 2)}.items():  # fmt: skip
+            row[col[name]] = P[i, j]
+        row[col["fix_applied"]] = sum(u.applied for u in done)
+        row[col["fix_rejected"]] = sum(u.status == "rejected" for u in done)
+        row[col["fix_stale"]] = sum(u.status == "stale" for u in done)
+        row[col["fix_nis"]] = np.mean(gated) if gated else np.nan
+        row[col["gyro_applied"]] = len(gyros)
+        row[col["gyro_nis"]] = np.mean(gyros) if gyros else np.nan
+        assert not any(isinstance(x, FixReading) for x in fusion.waiting)
+    return RobotTrace(spec.name, data)
+
+
+@pytest.fixture(scope="module")
+def circle_drift_ekf():
+    scenario = load_scenario(SCENARIO)
+    return next(r for r in scenario.robots if r.name == "ekf")
+
+
+def test_circle_drift_ekf_is_consistent_over_30_runs(circle_drift_ekf):
+    """Issue 13's goal with N = 30 (20 s runs to stay fast): >= 90 % of ticks after settling inside
+    the ensemble 95 % bounds, time-average NEES in [2.5, 3.5], each NIS mean inside its bounds."""
+    runs = [replay_run(circle_drift_ekf, seed, 20.0) for seed in range(1, 31)]
+    metrics = ensemble_metrics(ensemble(runs))
+    print({k: v for k, v in metrics.items() if not k.endswith("bounds")})
+    assert metrics["ensemble_pose_nees_in_95"] >= 0.90
+    assert 2.5 <= metrics["ensemble_pose_nees_mean"] <= 3.5
+    for sensor in ("fix", "gyro"):
+        lo, hi = metrics[f"ensemble_{sensor}_nis_bounds"]
+        assert lo <= metrics[f"ensemble_{sensor}_nis_mean"] <= hi, sensor
+
+
+def test_an_overconfident_filter_fails_the_ensemble_test(circle_drift_ekf):
+    """The test can fail: the same runs with a gyro believed 5x better than it is."""
+    estimator = circle_drift_ekf.estimator.model_copy(update={"gyro_std": 0.001})
+    spec = circle_drift_ekf.model_copy(update={"estimator": estimator})
+    metrics = ensemble_metrics(ensemble([replay_run(spec, seed, 15.0) for seed in range(1, 11)]))
+    lo, hi = metrics["ensemble_gyro_nis_bounds"]
+    assert metrics["ensemble_gyro_nis_mean"] > hi
+
+
+def test_ensemble_bounds_are_the_chi_square_ones_for_n_runs(circle_drift_ekf):
+    ens = ensemble([replay_run(circle_drift_ekf, seed, 3.0) for seed in (1, 2)], settle_time=1.0)
+    from scipy.stats import chi2
+
+    for kind, (_, dof) in NEES_KINDS.items():
+        lo, hi = ens.nees_bounds[kind]
+        assert lo == pytest.approx(chi2.ppf(0.025, 2 * dof) / 2)
+        assert hi == pytest.approx(chi2.ppf(0.975, 2 * dof) / 2)
+    assert ens.runs == 2 and np.all(ens.t[ens.settled] >= 1.0)
+    assert set(ENSEMBLE_METRICS) <= set(ensemble_metrics(ens))
+
+
+SEVERE = """
+name: severe
+duration: 60
+robot:
+  sensors:
+    encoders:
+      ticks_per_rev: 48           # 6.5 mm per tick: a 0.1 s reading spans about 5 ticks
+      tick_noise: 1.0
+      missed_tick_prob: 0.05
+      scale_error: [0.04, -0.03]
+      scale_error_std: 0.02
+      drift: 0.01                 # the scales walk by ~8 % in 60 s
+      track_width_error: 0.05
+    gyro: {noise: 0.02, bias: 0.15, bias_walk: 0.005}
+    fix: {rate: 1, noise: 0.05, latency: 1.5, dropout_prob: 0.3, dropout_windows: [[5, 28], [30, 58]]}
+  estimator: {type: ekf, estimate_gyro_bias: true, estimate_wheel_scale: true, estimate_track_width: true}
+path: {type: circle, radius: 1.0, period: 20}
+"""
+
+
+def test_under_severe_faults_the_ekf_is_never_much_worse_than_odometry_on_the_same_encoders(write_yaml):
+    """Every fault at once, fixes missing 50 of 60 s. "Much worse" is more than 1.25 x odometry's
+    error + 0.1 m; checked per run for the RMS and the final estimation error, on the same readings."""
+    spec = load_scenario(write_yaml(SEVERE)).robots[0]
+    rows = []
+    for seed in range(1, 9):
+        odometry: list = []
+        run = replay_run(spec, seed, 60.0, odometry)
+        ekf = np.hypot(run["x_est"] - run["x"], run["y_est"] - run["y"])
+        odo = np.hypot([p.x for p in odometry] - run["x"], [p.y for p in odometry] - run["y"])
+        rows.append((np.sqrt(np.mean(ekf**2)), ekf[-1], np.sqrt(np.mean(odo**2)), odo[-1]))
+    print("EKF rms, final; odometry rms, final (m):", np.round(rows, 3).tolist())
+    for ekf_rms, ekf_final, odo_rms, odo_final in rows:
+        assert ekf_rms <= 1.25 * odo_rms + 0.1
+        assert ekf_final <= 1.25 * odo_final + 0.1
