@@ -111,7 +111,8 @@ def test_a_signal_stops_the_batch_and_writes_the_reports_for_what_finished(batch
     passed = {name for name, s in status.items() if s == "passed"}
     assert passed and "not run" in status.values() and set(status.values()) <= {"passed", "not run"}
     # Queued work stopped. A run may have swapped its folder in just before its worker was stopped.
-    written = {p.name for p in out.iterdir() if not p.name.startswith(".")}
+    written = {p.name for p in out.iterdir() if not p.name.startswith(".") and p.name != "report"}
+    assert (out / "report" / "index.html").is_file()  # the HTML report, for what finished
     assert passed <= written and len(written) < 4
     assert all((out / name / "run.json").is_file() for name in written)
     assert leftovers(out) == []
@@ -130,7 +131,7 @@ def test_a_dead_worker_is_a_failed_row_and_the_batch_goes_on(batch, tmp_path):
     assert len(rows) == 4 and len(failed) == 1
     assert failed[0]["status"] == "failed"
     assert "its worker process was killed by SIGKILL" in failed[0]["reasons"][0]
-    assert len([p for p in out.iterdir() if not p.name.startswith(".")]) == 3
+    assert len([p for p in out.iterdir() if not p.name.startswith(".") and p.name != "report"]) == 3
     assert leftovers(out) == []
     assert_no_survivors(runner.pid)
 
