@@ -151,3 +151,45 @@ def fit(
         middle = (near + far) / 2.0
         near, far = (near, middle) if fits(middle) else (middle, far)
     return centre, Rig(direction, up, far)
+
+
+#: Height of the plan view's eye above the ground, m: so high that the view is all but parallel
+#: (robot tops 0.1 m up are drawn 0.2 % larger than the floor under them).
+PLAN_HEIGHT = 50.0
+
+
+def plan_view(box: np.ndarray, width: int, height: int, margin: float = 0.06) -> Camera:
+    """A straight-down, all but orthographic camera (world +y up in the image) showing all of `box`
+    (2, 3) in m with `margin` (fraction of the half-image) spare on each side. (A truly parallel
+    projection is not drawn by PyBullet's TinyRenderer.)"""
+    centre = box.mean(axis=0)
+    half = (box[1] - box[0])[:2] / 2.0 / (1.0 - margin)
+    half_height = max(half[1], half[0] * height / width)
+    fov = math.degrees(2.0 * math.atan(half_height / PLAN_HEIGHT))
+    eye = np.array([centre[0], centre[1], PLAN_HEIGHT])
+    view = look_at(eye, (centre[0], centre[1], 0.0), (0.0, 1.0, 0.0))
+    projection = perspective(fov, width / height, PLAN_HEIGHT * 0.5, PLAN_HEIGHT * 1.5)
+    return Camera(view, projection, width, height)
+
+
+def crop(camera: Camera, x0: int, y0: int, x1: int, y1: int, scale: int = 1) -> Camera:
+    """The camera that renders only columns x0..x1-1 and rows y0..y1-1 of `camera`'s image, at `scale`
+    times the resolution: an off-axis window of the same view."""
+    left, right = 2.0 * x0 / camera.width - 1.0, 2.0 * x1 / camera.width - 1.0
+    top, bottom = 1.0 - 2.0 * y0 / camera.height, 1.0 - 2.0 * y1 / camera.height
+    window = np.eye(4)
+    window[0, 0], window[0, 3] = 2.0 / (right - left), -(right + left) / (right - left)
+    window[1, 1], window[1, 3] = 2.0 / (top - bottom), -(top + bottom) / (top - bottom)
+    return Camera(camera.view, window @ camera.projection, (x1 - x0) * scale, (y1 - y0) * scale)
+
+
+def ground_point(camera: Camera, u: float, v: float) -> np.ndarray | None:
+    """The point (3,) on the ground (z = 0) seen at pixel (u, v), m; None if that ray misses it."""
+    ndc = np.array([(u + 0.5) / camera.width * 2.0 - 1.0, 1.0 - (v + 0.5) / camera.height * 2.0])
+    inverse = np.linalg.inv(camera.projection @ camera.view)
+    near, far = (inverse @ np.array([ndc[0], ndc[1], z, 1.0]) for z in (-1.0, 1.0))
+    near, far = near[:3] / near[3], far[:3] / far[3]
+    if abs(far[2] - near[2]) < 1e-12 or (near[2] > 0) == (far[2] > 0):
+        return None
+    s = near[2] / (near[2] - far[2])
+    return near + s * (far - near)

@@ -1,10 +1,10 @@
-"""What OpenCV draws over each rendered frame, projected with the frame's own Camera.
+"""What is drawn over the floor of each frame, projected with the frame's own Camera.
 
-Per robot, in its colour: the reference path (thin), the true trail (thick), the believed trail
-(dashed, darker; robots with an estimator only) and, when the Trace records the position covariance,
-the 95 % ellipse around the believed position. Events get a ring and their label for `EVENT_SHOWN` s.
-A HUD (top left) gives the simulated time and each robot's g and position error; an optional strip
-chart (bottom right) plots position error and g against time up to the current instant.
+Under the robots (`draw_under`, over the trails of `runner.render.trails`), per robot: the 95 %
+ellipse around the believed position (thin outline, a minimum drawn size), the reference path in a
+contrasting thin dark-on-white dashed line, a marker of the current reference point in the robot's
+colour and a chevron at the believed pose. Above the robots (`draw_over`):
+arrows of the forces and pushes acting, with their magnitude, and event labels for `EVENT_SHOWN` s.
 
 Frames are RGB, shape (height, width, 3), uint8, drawn on in place.
 """
@@ -17,10 +17,14 @@ import cv2
 import numpy as np
 
 from runner.render.camera import Camera
+from runner.render.disturb import ARROWS, Action
+from runner.render.draw import RGB, SHIFT, arrow, dashes, fill, fixed, ground, polyline, runs
+from runner.render.text import Text
 from runner.trace.derived import (
     covariance_columns,
     covariance_ellipse,
     has_estimator,
+    interpolate,
     last_tick,
     position_at,
     robot_colors,
@@ -29,61 +33,20 @@ from runner.trace.derived import (
 )
 from runner.trace.record import RobotTrace, Trace
 
-#: How long an event's marker and label stay on screen, s of simulated time.
+#: How long an event's label stays on screen, s of simulated time.
 EVENT_SHOWN = 1.5
-#: Segments (between recorded ticks) per dash of a dashed trail.
-DASH = 3
-_SHIFT = 4  # OpenCV sub-pixel bits: coordinates are drawn to 1/16 px
-_FONT = cv2.FONT_HERSHEY_SIMPLEX
-RGB = tuple[int, int, int]  # a colour, 0..255 per channel
-_LIMIT = 1e5  # px: coordinates are clamped here, far outside any image, to stay within int32 once shifted
-
-
-def _fixed(pixels: np.ndarray) -> np.ndarray:
-    """Pixel coordinates (N, 2) as OpenCV's fixed-point int32 points."""
-    return np.round(np.clip(pixels, -_LIMIT, _LIMIT) * (1 << _SHIFT)).astype(np.int32)
-
-
-def _runs(valid: np.ndarray) -> list[slice]:
-    """Slices of the consecutive True stretches of a boolean mask (N,)."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[False], valid, [False]]).astype(np.int8)))
-    return [slice(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True)]
-
-
-def _ground(xy: np.ndarray) -> np.ndarray:
-    """Planar points (N, 2) in m as world points (N, 3) on the ground."""
-    return np.concatenate([xy, np.zeros((len(xy), 1))], axis=1)
-
-
-def draw_path(
-    frame: np.ndarray, camera: Camera, points: np.ndarray, color: RGB, thickness: int, dashed: bool = False
-) -> None:
-    """A polyline through world points (N, 3), broken where points are behind the camera; `dashed`
-    draws `DASH` segments, skips as many, and so on."""
-    pixels, valid = camera.project(points)
-    for run in _runs(valid):
-        fixed = _fixed(pixels[run])
-        if dashed:
-            block = 2 * DASH
-            lines = list(fixed[: len(fixed) // block * block].reshape(-1, block, 2)[:, : DASH + 1])
-        else:
-            lines = [fixed]
-        if lines:
-            cv2.polylines(frame, lines, False, color, thickness, cv2.LINE_AA, _SHIFT)
-
-
-def draw_text(frame: np.ndarray, text: str, origin, scale: float, color: RGB, outline: bool = True) -> None:
-    """`text` with its baseline starting at pixel `origin`, optionally outlined in black for contrast."""
-    x, y = int(round(origin[0])), int(round(origin[1]))
-    thickness = max(1, round(scale * 2))
-    if outline:
-        cv2.putText(frame, text, (x, y), _FONT, scale, (0, 0, 0), thickness + 2, cv2.LINE_AA)
-    cv2.putText(frame, text, (x, y), _FONT, scale, color, thickness, cv2.LINE_AA)
+#: Reference paths closer than this (m, median) to another robot's count as shared.
+SHARED_PATH = 0.05
+#: Arrow length per unit of force (m/N) and of impulse (m/(N s)), and its bounds, m.
+ARROW_SCALE = {"force": 0.03, "push": 0.1}
+ARROW_LENGTH = (0.25, 0.8)
+REFERENCE_DARK, REFERENCE_LIGHT = (35, 35, 35), (255, 255, 255)
+INK = (30, 30, 30)
 
 
 @dataclass(frozen=True)
-class _Robot:
-    """One robot's drawable record; positions on the ground (ticks, 3), m."""
+class Painted:
+    """One robot as drawn: its record, colour, ground points per tick (ticks, 3) m, and styles."""
 
     record: RobotTrace
     color: RGB
@@ -92,176 +55,183 @@ class _Robot:
     believed: np.ndarray | None
     covariance: np.ndarray | None  # (ticks, 3): P_xx, P_xy, P_yy in m^2
     position_error: np.ndarray  # (ticks,), m
+    lane: float  # sideways shift of its trail, in line widths (robots sharing a path drive in lanes)
+    draws_reference: bool  # False when an earlier robot already drew the same path
 
-    def trail(self, points: np.ndarray, t: float, x: str, y: str) -> np.ndarray:
-        """Recorded points up to time t (s) and the interpolated point at t."""
-        k = last_tick(self.record["t"], t)
-        now = _ground(position_at(self.record, t, x, y)[None, :])
-        return np.concatenate([points[: k + 1], now])
+    @property
+    def dark(self) -> RGB:
+        return tuple(int(c * 0.55) for c in self.color)
 
 
-@dataclass(frozen=True)
-class _Event:
-    t: float
-    point: np.ndarray  # (1, 3), m
-    label: str
-    color: RGB
+def painted_robots(trace: Trace) -> list[Painted]:
+    """The robots of `trace` as drawn."""
+    colors = [tuple(int(round(255 * c)) for c in rgb) for rgb in robot_colors(trace)]
+    references = [np.stack([r["x_ref"], r["y_ref"]], axis=1) for r in trace.robots]
+    groups = _shared(references)
+    robots = []
+    for i, (record, spec) in enumerate(zip(trace.robots, robot_specs(trace), strict=True)):
+        group = groups[i]
+        estimated = has_estimator(spec)
+        robots.append(
+            Painted(
+                record=record,
+                color=colors[i],
+                reference=ground(references[i]),
+                truth=ground(np.stack([record["x"], record["y"]], axis=1)),
+                believed=ground(np.stack([record["x_est"], record["y_est"]], axis=1)) if estimated else None,
+                covariance=covariance_columns(record) if estimated else None,
+                position_error=tracking_errors(record)["position"],
+                lane=group.index(i) - (len(group) - 1) / 2.0,
+                draws_reference=group[0] == i,
+            )
+        )
+    return robots
+
+
+def _shared(references: list[np.ndarray]) -> list[list[int]]:
+    """For each robot, the robots (indices, in order) whose reference path is the same as its own."""
+    n = len(references)
+    same = np.eye(n, dtype=bool)
+    for i in range(n):
+        for j in range(i + 1, n):
+            a, b = references[i][::5], references[j][::5]
+            gap = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+            same[i, j] = same[j, i] = bool(np.median(gap) < SHARED_PATH)
+    return [list(np.flatnonzero(same[i])) for i in range(n)]
 
 
 class Overlay:
-    """Draws a Trace's paths, trails, events, HUD and (if `inset`) strip chart onto frames of one size."""
+    """Draws a Trace's world-space overlays onto frames of one size."""
 
-    def __init__(self, trace: Trace, width: int, height: int, inset: bool = False):
-        self.width, self.height = width, height
-        self.thickness = max(1, round(height / 160))
-        self.text_scale = max(0.3, height / 800)
-        colors = [tuple(int(round(255 * c)) for c in rgb) for rgb in robot_colors(trace)]
-        self.robots = [
-            _robot(record, color, has_estimator(spec))
-            for record, color, spec in zip(trace.robots, colors, robot_specs(trace), strict=True)
+    def __init__(self, trace: Trace, actions: list[Action], text: Text, thickness: int):
+        self.text, self.thickness = text, thickness
+        self.robots = painted_robots(trace)
+        self._reference_camera: Camera | None = None
+        self._reference_lines: tuple = ()
+        self.arrows = [a for a in actions if a.kind in ARROWS and a.vector is not None]
+        self.events = [  # an arrow labels the start of a force or push itself
+            e
+            for e in trace.events
+            if e.get("x") is not None
+            and e.get("y") is not None
+            and not (e.get("kind") in ARROWS and e.get("phase", "start") == "start")
         ]
-        self.events = [e for e in (_event(event, trace, colors) for event in trace.events) if e is not None]
-        self.chart = (
-            StripChart(
-                self.robots, float(trace.scenario["duration"]), round(0.36 * width), round(0.30 * height)
-            )
-            if inset
-            else None
-        )
 
-    def draw(self, frame: np.ndarray, camera: Camera, t: float) -> None:
-        """Draw everything for simulated time t (s) onto `frame` (height, width, 3) RGB uint8, in place."""
-        thin, thick = max(1, self.thickness // 2), self.thickness
+    def draw_under(self, frame: np.ndarray, camera: Camera, t: float) -> None:
+        """Ellipses, references and markers for simulated time t (s): what robots cover."""
         for robot in self.robots:
-            draw_path(frame, camera, robot.reference, robot.color, thin)
-        for robot in self.robots:
-            draw_path(frame, camera, robot.trail(robot.truth, t, "x", "y"), robot.color, thick)
-            if robot.believed is not None:
-                dark = tuple(c // 2 for c in robot.color)
-                draw_path(frame, camera, robot.trail(robot.believed, t, "x_est", "y_est"), dark, thick, True)
             if robot.covariance is not None:
-                self._draw_ellipse(frame, camera, robot, t)
-        labels: list[np.ndarray] = []
-        for event in self.events:
-            if event.t <= t < event.t + EVENT_SHOWN:
-                self._draw_event(frame, camera, event, labels)
-        self._draw_hud(frame, t)
-        if self.chart is not None:
-            self.chart.draw(frame, t)
+                self._ellipse(frame, camera, robot, t)
+        self._references(frame, camera)
+        for robot in self.robots:
+            self._reference_point(frame, camera, robot, t)
+            if robot.believed is not None:
+                self._believed_pose(frame, camera, robot, t)
 
-    def _draw_ellipse(self, frame: np.ndarray, camera: Camera, robot: _Robot, t: float) -> None:
+    def _references(self, frame: np.ndarray, camera: Camera) -> None:
+        """Each reference path once: thin white, dark dashes over it (kept for a camera that stays)."""
+        if self._reference_camera is not camera:
+            thin = max(1, self.thickness // 2)
+            dash = (5.0 * self.thickness, 4.0 * self.thickness)
+            lines, pieces = [], []
+            for robot in self.robots:
+                if robot.draws_reference:
+                    pixels, valid = camera.project(robot.reference)
+                    for run in runs(valid):
+                        lines.append(fixed(pixels[run]))
+                        pieces += [fixed(p) for p in dashes(pixels[run], *dash) if len(p) >= 2]
+            self._reference_camera, self._reference_lines = camera, (thin, lines, pieces)
+        thin, lines, pieces = self._reference_lines
+        if lines:
+            cv2.polylines(frame, lines, False, REFERENCE_LIGHT, thin, cv2.LINE_AA, SHIFT)
+        if pieces:
+            cv2.polylines(frame, pieces, False, REFERENCE_DARK, thin, cv2.LINE_AA, SHIFT)
+
+    def draw_over(self, frame: np.ndarray, camera: Camera, t: float) -> None:
+        """Force and push arrows and fresh event labels at simulated time t (s): over the robots."""
+        for action in self.arrows:
+            if action.acts(t):
+                self._arrow(frame, camera, action, t)
+        placed: list[np.ndarray] = []
+        for event in self.events:
+            if float(event["t"]) <= t < float(event["t"]) + EVENT_SHOWN:
+                self._label(frame, camera, event, placed)
+
+    def _ellipse(self, frame: np.ndarray, camera: Camera, robot: Painted, t: float) -> None:
         p_xx, p_xy, p_yy = robot.covariance[last_tick(robot.record["t"], t)]
-        outline = covariance_ellipse(position_at(robot.record, t, "x_est", "y_est"), p_xx, p_xy, p_yy)
+        centre = position_at(robot.record, t, "x_est", "y_est")
+        outline = covariance_ellipse(centre, p_xx, p_xy, p_yy)
         if outline is None:
             return
-        pixels, valid = camera.project(_ground(outline))
-        if valid.all():
-            cv2.polylines(frame, [_fixed(pixels)], True, robot.color, self.thickness, cv2.LINE_AA, _SHIFT)
+        pixels, valid = camera.project(ground(outline))
+        (middle,), _ = camera.project(ground(centre))
+        if not valid.all():
+            return
+        smallest = 3.0 * self.thickness  # px: the least semi-axis drawn
+        radius = np.linalg.norm(pixels - middle, axis=1).min()
+        if radius < smallest:
+            pixels = middle + (pixels - middle) * (smallest / max(radius, 1e-6))
+            if np.linalg.norm(pixels - middle, axis=1).max() > 40 * smallest:  # a sliver: draw a disc
+                pixels = middle + smallest * np.stack([np.cos(a := np.linspace(0, 6.283, 32)), np.sin(a)], 1)
+        fill(frame, pixels, robot.color, 0.18)
+        cv2.polylines(frame, [fixed(pixels)], True, robot.dark, 1, cv2.LINE_AA, SHIFT)
 
-    def _draw_event(self, frame: np.ndarray, camera: Camera, event: _Event, labels: list[np.ndarray]) -> None:
-        """A ring at the event's point and its label beside it, below any label already too close."""
-        pixels, valid = camera.project(event.point)
+    def _reference_point(self, frame: np.ndarray, camera: Camera, robot: Painted, t: float) -> None:
+        """A dot in the robot's colour, ringed white and dark, where its reference is at time t."""
+        (pixel,), valid = camera.project(ground(position_at(robot.record, t, "x_ref", "y_ref")))
         if not valid[0]:
             return
-        radius = (4 * self.thickness + 4) << _SHIFT
-        centre = tuple(int(c) for c in _fixed(pixels)[0])
-        cv2.circle(frame, centre, radius, event.color, self.thickness, cv2.LINE_AA, _SHIFT)
-        offset, line = 5 * self.thickness + 6, 30 * self.text_scale
-        where = pixels[0] + (offset, -offset)
-        while any(np.abs(where - other).max() < line for other in labels):
-            where = where + (0.0, line)
-        labels.append(where)
-        draw_text(frame, event.label, where, self.text_scale, (255, 255, 255))
+        centre, r = tuple(int(c) for c in fixed(pixel[None])[0]), 1.5 * self.thickness + 2
+        for colour, radius in ((REFERENCE_DARK, r + 2), (REFERENCE_LIGHT, r + 1), (robot.color, r)):
+            cv2.circle(frame, centre, int(radius * (1 << SHIFT)), colour, cv2.FILLED, cv2.LINE_AA, SHIFT)
 
-    def _draw_hud(self, frame: np.ndarray, t: float) -> None:
-        """Simulated time, then one line per robot (a swatch of its colour, g, position error), top left."""
-        scale = self.text_scale
-        line = int(round(30 * scale))
-        lines = [f"t = {t:6.2f} s"]
-        for robot in self.robots:
-            k = last_tick(robot.record["t"], t)
-            g, error = robot.record["g"][k], robot.position_error[k]
-            lines.append(f"{robot.record.name}: g {g:6.2f}  e {100 * error:6.2f} cm")
-        thickness = max(1, round(scale * 2))
-        width = max(cv2.getTextSize(text, _FONT, scale, thickness)[0][0] for text in lines)
-        indent = line // 2
-        box = frame[: min(self.height, line * len(lines) + indent), : min(self.width, width + 2 * line)]
-        np.right_shift(box, 1, out=box)  # darken to half
-        draw_text(frame, lines[0], (indent, line), scale, (255, 255, 255), outline=False)
-        for i, (text, robot) in enumerate(zip(lines[1:], self.robots, strict=True), start=2):
-            swatch = (indent, line * i - line // 2, indent + line // 2, line * i)
-            cv2.rectangle(frame, swatch[:2], swatch[2:], robot.color, cv2.FILLED)
-            draw_text(frame, text, (indent + line, line * i), scale, (255, 255, 255), outline=False)
-
-
-def _robot(record: RobotTrace, color: RGB, estimated: bool) -> _Robot:
-    return _Robot(
-        record=record,
-        color=color,
-        reference=_ground(np.stack([record["x_ref"], record["y_ref"]], axis=1)),
-        truth=_ground(np.stack([record["x"], record["y"]], axis=1)),
-        believed=_ground(np.stack([record["x_est"], record["y_est"]], axis=1)) if estimated else None,
-        covariance=covariance_columns(record) if estimated else None,
-        position_error=tracking_errors(record)["position"],
-    )
-
-
-def _event(event: dict, trace: Trace, colors: list[RGB]) -> _Event | None:
-    """Where and how an event is drawn: at its point, else where its robot was; None if neither is known.
-
-    Events of a robot take its colour; others are white."""
-    names = [robot.name for robot in trace.robots]
-    index = names.index(event["robot"]) if event.get("robot") in names else None
-    if event.get("x") is not None and event.get("y") is not None:
-        xy = np.array([event["x"], event["y"]], dtype=float)
-    elif index is not None:
-        xy = position_at(trace.robots[index], float(event["t"]))
-    else:
-        return None
-    color = colors[index] if index is not None else (255, 255, 255)
-    label = str(event.get("label") or event.get("kind", "event"))
-    return _Event(float(event["t"]), _ground(xy[None, :]), label, color)
-
-
-class StripChart:
-    """Position error (m, top) and g (bottom) of every robot against time, bottom right of the frame.
-
-    Both panels are drawn once for the whole run; each frame shows them up to the current time.
-    """
-
-    def __init__(self, robots: list[_Robot], duration: float, width: int, height: int):
-        self.width, self.height, self.duration = width, height, duration
-        self._empty = np.full((height, width, 3), 24, np.uint8)
-        panel = height // 2
-        scale = max(0.25, height / 300)
-        series = [
-            ("e (m)", [robot.position_error for robot in robots]),
-            ("g", [robot.record["g"] for robot in robots]),
-        ]
-        curves = []
-        for row, (name, values) in enumerate(series):
-            top = row * panel
-            peak = max([float(np.nanmax(v)) for v in values if np.isfinite(v).any()] + [1e-9])
-            cv2.line(self._empty, (0, top + panel - 1), (width - 1, top + panel - 1), (90, 90, 90), 1)
-            draw_text(
-                self._empty, f"{name} 0..{peak:.3g}", (3, top + int(14 * scale) + 2), scale, (200, 200, 200)
+    def _believed_pose(self, frame: np.ndarray, camera: Camera, robot: Painted, t: float) -> None:
+        """A chevron (open arrowhead) at the believed pose, pointing along the believed heading."""
+        x, y, theta = interpolate(robot.record, t, ("x_est", "y_est", "theta_est"))
+        along, across = np.array([np.cos(theta), np.sin(theta)]), np.array([-np.sin(theta), np.cos(theta)])
+        size = 0.12  # m
+        tip = np.array([x, y]) + along * size
+        points = ground(
+            np.stack(
+                [tip - along * size * 1.6 + across * size, tip, tip - along * size * 1.6 - across * size]
             )
-            for robot, v in zip(robots, values, strict=True):
-                x = robot.record["t"] / duration * (width - 1)
-                y = top + (panel - 2) - np.clip(v / peak, 0.0, 1.0) * (panel - 4)
-                ok = np.isfinite(y)
-                curves.append((np.stack([x[ok], y[ok]], axis=1), robot.color))
-        self._full = self._empty.copy()
-        for points, color in curves:
-            cv2.polylines(self._full, [_fixed(points)], False, color, 1, cv2.LINE_AA, _SHIFT)
+        )
+        for colour, width in ((REFERENCE_LIGHT, self.thickness + 2), (robot.dark, self.thickness)):
+            polyline(frame, camera, points, colour, width)
 
-    def draw(self, frame: np.ndarray, t: float) -> None:
-        """Paste the chart, revealed up to time t (s), into the bottom-right corner of `frame`."""
-        h, w = frame.shape[:2]
-        margin = max(2, h // 60)
-        y0, x0 = h - self.height - margin, w - self.width - margin
-        region = frame[y0 : y0 + self.height, x0 : x0 + self.width]
-        cursor = int(round(min(max(t / self.duration, 0.0), 1.0) * (self.width - 1)))
-        region[:] = self._empty
-        region[:, : cursor + 1] = self._full[:, : cursor + 1]
-        region[:, cursor] = (255, 255, 255)
+    def _arrow(self, frame: np.ndarray, camera: Camera, action: Action, t: float) -> None:
+        """An arrow pointing at the robot along the force (impulse), its length growing with magnitude."""
+        robot = self.robots[action.robot]
+        vector = np.asarray(action.vector)
+        magnitude = float(np.linalg.norm(vector))
+        if magnitude == 0.0:
+            return
+        direction = vector / magnitude
+        length = float(np.clip(magnitude * ARROW_SCALE[action.kind], *ARROW_LENGTH))
+        at = position_at(robot.record, t)
+        head, tail = at - direction * 0.2, at - direction * (0.2 + length)
+        (head_px, tail_px), valid = camera.project(ground(np.stack([head, tail])))
+        if not valid.all():
+            return
+        arrow(frame, tail_px, head_px, (225, 40, 40), max(2, self.thickness))
+        unit = ARROWS[action.kind][1]
+        label = f"{action.kind} {magnitude:.3g} {unit}"
+        w = self.text.width(label)
+        where = tail_px - (w / 2, self.text.line / 2) - direction * np.array([1, -1]) * self.text.line * 0.6
+        self.text.draw(frame, label, where, (255, 255, 255), INK)
+
+    def _label(self, frame: np.ndarray, camera: Camera, event: dict, placed: list[np.ndarray]) -> None:
+        """The event's label beside its point, moved down below any label already there."""
+        (pixel,), valid = camera.project(ground([float(event["x"]), float(event["y"])]))
+        if not valid[0]:
+            return
+        where = pixel + (8.0, -self.text.line - 4.0)
+        while any(np.abs(where - other).max() < self.text.line for other in placed):
+            where = where + (0.0, self.text.line)
+        placed.append(where)
+        label = str(event.get("label") or event.get("kind", "event"))
+        where[0] = min(max(2.0, where[0]), frame.shape[1] - self.text.width(label) - 2.0)
+        self.text.draw(frame, label, where, (255, 255, 255), INK)
+        cv2.circle(
+            frame, tuple(int(c) for c in fixed(pixel[None])[0]), 3 << SHIFT, INK, 1, cv2.LINE_AA, SHIFT
+        )

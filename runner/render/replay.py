@@ -1,77 +1,83 @@
 """Replaying a Trace in PyBullet for the camera: the recorded robots, teleported to recorded poses.
 
-A `ReplayScene` owns its own World (one DIRECT client, so it never disturbs a simulation) and renders
-with the EGL plugin when it loads (software or hardware OpenGL, much faster at video sizes) and with
-PyBullet's TinyRenderer otherwise. The EGL plugin writes banners to the process's stdout and stderr
-from C; they are silenced, so the library prints nothing.
+A `ReplayScene` owns its own World (one DIRECT client, so it never disturbs a simulation) holding the
+robots only: the floor and everything on it are drawn by the overlays. Each frame PyBullet's
+TinyRenderer rasterises just the window around each robot (an off-axis crop of the frame's camera)
+at `SUPERSAMPLE` times the resolution; the crop is shrunk back (anti-aliasing) and blended into the
+frame through the renderer's segmentation mask, so robots sit above whatever was drawn before.
+Without the floor and without shadows, the cost is that of the robots' pixels (see README, Videos).
 """
 
 from __future__ import annotations
 
-import contextlib
-import importlib.util
-import os
+import itertools
 
+import cv2
 import numpy as np
 
 from runner.core.geometry import Pose
-from runner.render.camera import Camera
+from runner.render.camera import Camera, crop
+from runner.render.quiet import quiet
 from runner.sim.bullet import pybullet
 from runner.sim.world import World
 
-EGL, TINY = "egl", "tiny"
-
-
-@contextlib.contextmanager
-def silenced():
-    """Send what C code writes to file descriptors 1 and 2 to /dev/null meanwhile."""
-    saved = [os.dup(1), os.dup(2)]
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        os.dup2(devnull, 2)
-        yield
-    finally:
-        os.dup2(saved[0], 1)
-        os.dup2(saved[1], 2)
-        for fd in (*saved, devnull):
-            os.close(fd)
+TINY = "tiny"
+#: Rendering resolution of the robot windows relative to the frame (2: 4 samples per pixel).
+SUPERSAMPLE = 2
+#: Pixels of margin around each robot's projected box.
+PAD = 3
+#: Chassis shapes at least this bright (mean of RGB, 0..1) take the robot's colour; darker ones
+#: (tyres, the nose) keep theirs.
+TINTED_ABOVE = 0.3
+#: The light: direction towards it (world), and the ambient/diffuse/specular shares of the TinyRenderer.
+LIGHT = {
+    "lightDirection": [0.4, -0.6, 1.0],
+    "lightAmbientCoeff": 0.55,
+    "lightDiffuseCoeff": 0.5,
+    "lightSpecularCoeff": 0.0,
+}
 
 
 class ReplayScene:
-    """The robots of a scenario (its plain-dict form, as a Trace holds it) in a fresh World.
+    """The robots of a scenario (its plain-dict form, as a Trace holds it) in a fresh World, each
+    chassis in its scenario colour (`color`, RGB 0..1)."""
 
-    `renderer` is "egl" or "tiny", whichever was loaded. Shadows are drawn with EGL only (with the
-    TinyRenderer they cost about 1.5x the frame time).
-    """
+    renderer = TINY
 
-    def __init__(self, scenario: dict, prefer_egl: bool = True):
-        self.world = World(scenario.get("physics_hz", 240.0), ground=False)
+    def __init__(self, scenario: dict):
+        with quiet():
+            self.world = World(scenario.get("physics_hz", 240.0), ground=False)
         self.client = self.world.client
-        self._egl_plugin = -1
         try:
-            if prefer_egl:
-                self._egl_plugin = self._load_egl()
-            self.world.add_ground()  # after the plugin, which draws only what is loaded after it
-            self._robots = [
-                self.world.add_robot(
-                    r["urdf"], Pose(0.0, 0.0, 0.0), r["left_wheel_joint"], r["right_wheel_joint"]
+            self._robots = []
+            for spec in scenario["robots"]:
+                robot = self.world.add_robot(
+                    spec["urdf"], Pose(0.0, 0.0, 0.0), spec["left_wheel_joint"], spec["right_wheel_joint"]
                 )
-                for r in scenario["robots"]
-            ]
+                self._paint(robot.body, spec.get("color"))
+                self._robots.append(robot)
+            self._extent = [self._reach(robot.body) for robot in self._robots]
         except BaseException:
             self.close()
             raise
-        self.renderer = EGL if self._egl_plugin >= 0 else TINY
-        self._shadow = self.renderer == EGL
-        self._warm_sizes: set[tuple[int, int]] = set()
+        self._positions = [np.zeros(3) for _ in self._robots]
 
-    def _load_egl(self) -> int:
-        spec = importlib.util.find_spec("eglRenderer")
-        if spec is None or spec.origin is None:
-            return -1
-        with silenced():
-            return pybullet.loadPlugin(spec.origin, "_eglRendererPlugin", physicsClientId=self.client)
+    def _paint(self, body: int, color) -> None:
+        """Tint the bright visual shapes of `body` (the chassis) `color`; none glints (no specular)."""
+        for shape in pybullet.getVisualShapeData(body, physicsClientId=self.client):
+            link, rgba = shape[1], shape[7]
+            change = {"specularColor": [0.0, 0.0, 0.0]}
+            if color is not None and link == -1 and sum(rgba[:3]) / 3.0 >= TINTED_ABOVE:
+                change["rgbaColor"] = [*map(float, color), 1.0]
+            pybullet.changeVisualShape(body, link, physicsClientId=self.client, **change)
+
+    def _reach(self, body: int) -> tuple[float, float]:
+        """(horizontal radius, height) in m of `body` posed at the origin, around its base."""
+        links = range(-1, pybullet.getNumJoints(body, physicsClientId=self.client))
+        boxes = np.array([pybullet.getAABB(body, link, physicsClientId=self.client) for link in links])
+        lo, hi = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
+        corners = np.array(list(itertools.product((lo[0], hi[0]), (lo[1], hi[1]))))
+        return float(np.linalg.norm(corners, axis=1).max()), float(hi[2])
 
     def __enter__(self) -> ReplayScene:
         return self
@@ -82,45 +88,85 @@ class ReplayScene:
     def close(self) -> None:
         if self.world.client < 0:
             return
-        with silenced():
-            if self._egl_plugin >= 0:
-                pybullet.unloadPlugin(self._egl_plugin, physicsClientId=self.client)
+        with quiet():
             self.world.close()
 
     def place(self, poses: list[tuple[np.ndarray, np.ndarray]], wheels: list[np.ndarray | None]) -> None:
         """Teleport every robot: one (position (3,) m, quaternion (x, y, z, w)) of its axle frame each,
         and its wheel angles (left, right) in rad where known (None leaves the wheels as they are)."""
-        for robot, (position, quaternion), angles in zip(self._robots, poses, wheels, strict=True):
+        for i, (robot, (position, quaternion), angles) in enumerate(
+            zip(self._robots, poses, wheels, strict=True)
+        ):
             robot.set_base_state(position, quaternion)
+            self._positions[i] = np.asarray(position, dtype=float)
             if angles is not None:
                 robot.set_wheel_angles(angles)
 
-    def photograph(self, camera: Camera) -> np.ndarray:
-        """The scene through `camera`: RGB image, shape (height, width, 3), uint8, C-contiguous.
+    def windows(self, camera: Camera) -> list[tuple[int, int, int, int]]:
+        """Pixel boxes (x0, y0, x1, y1) of the frame that hold robots, overlapping ones merged."""
+        boxes = []
+        for position, (radius, height) in zip(self._positions, self._extent, strict=True):
+            offsets = itertools.product((-radius, radius), (-radius, radius), (-position[2], height))
+            corners = position + np.array(list(offsets))
+            pixels, in_front = camera.project(corners)
+            if not in_front.all():
+                continue
+            x0, y0 = np.floor(pixels.min(axis=0)).astype(int) - PAD
+            x1, y1 = np.ceil(pixels.max(axis=0)).astype(int) + PAD + 1
+            x0, y0, x1, y1 = max(0, x0), max(0, y0), min(camera.width, x1), min(camera.height, y1)
+            if x0 < x1 and y0 < y1:
+                boxes.append((x0, y0, x1, y1))
+        return _merged(boxes)
 
-        The EGL plugin's first two images of a size differ slightly from the later ones (it finishes
-        setting up meanwhile): they are taken and dropped, so an image depends only on the poses and
-        the camera, not on what this scene rendered before.
-        """
-        size = (camera.width, camera.height)
-        if self.renderer == EGL and size not in self._warm_sizes:
-            self._warm_sizes.add(size)
-            self._render(camera)
-            self._render(camera)
-        return self._render(camera)
+    def compose(self, frame: np.ndarray, camera: Camera) -> None:
+        """Render the robots through `camera` and blend them into `frame` (height, width, 3), in place."""
+        for x0, y0, x1, y1 in self.windows(camera):
+            rgb, alpha = self._render(crop(camera, x0, y0, x1, y1, SUPERSAMPLE))
+            size = (x1 - x0, y1 - y0)
+            if SUPERSAMPLE > 1:
+                rgb = cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
+                alpha = cv2.resize(alpha, size, interpolation=cv2.INTER_AREA)
+            region = frame[y0:y1, x0:x1]
+            a = alpha[:, :, None]
+            region[:] = (region * (1.0 - a) + rgb * a + 0.5).astype(np.uint8)
 
-    def _render(self, camera: Camera) -> np.ndarray:
-        renderer = pybullet.ER_BULLET_HARDWARE_OPENGL if self.renderer == EGL else pybullet.ER_TINY_RENDERER
-        with silenced():
-            _, _, rgba, _, _ = pybullet.getCameraImage(
+    def photograph(self, camera: Camera, background=(255, 255, 255)) -> np.ndarray:
+        """The robots alone through `camera` on a plain `background`: RGB (height, width, 3), uint8."""
+        frame = np.empty((camera.height, camera.width, 3), np.uint8)
+        frame[:] = background
+        self.compose(frame, camera)
+        return frame
+
+    def _render(self, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+        """RGB (h, w, 3) uint8 and robot coverage (h, w) float32 0..1 of one window."""
+        with quiet():
+            _, _, rgba, _, segmentation = pybullet.getCameraImage(
                 camera.width,
                 camera.height,
                 camera.gl_view(),
                 camera.gl_projection(),
-                shadow=self._shadow,
-                renderer=renderer,
-                flags=pybullet.ER_NO_SEGMENTATION_MASK,
+                shadow=0,
+                renderer=pybullet.ER_TINY_RENDERER,
                 physicsClientId=self.client,
+                **LIGHT,
             )
-        rgba = np.asarray(rgba, dtype=np.uint8).reshape(camera.height, camera.width, 4)
-        return np.ascontiguousarray(rgba[:, :, :3])
+        shape = (camera.height, camera.width)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(*shape, 4)[:, :, :3]
+        alpha = (np.asarray(segmentation).reshape(shape) >= 0).astype(np.float32)
+        return np.ascontiguousarray(rgb), alpha
+
+
+def _merged(boxes: list[tuple[int, int, int, int]]) -> list[tuple[int, int, int, int]]:
+    """Boxes (x0, y0, x1, y1) with every overlapping pair replaced by the box around both."""
+    boxes = list(boxes)
+    merged = True
+    while merged:
+        merged = False
+        for i, j in itertools.combinations(range(len(boxes)), 2):
+            a, b = boxes[i], boxes[j]
+            if a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]:
+                boxes[i] = (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+                del boxes[j]
+                merged = True
+                break
+    return boxes

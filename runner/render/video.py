@@ -19,21 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from runner.errors import RunnerError
-from runner.render.camera import OBLIQUE, TOP_DOWN, Camera, bounds, fit
+from runner.render.camera import OBLIQUE, Camera, bounds, crop, fit, plan_view
+from runner.render.compose import Composer, panel_height
 from runner.render.ffmpeg import H264Writer, concat
-from runner.render.overlay import Overlay
 from runner.render.replay import ReplayScene
 from runner.results import write_atomically
 from runner.scenario.video_config import VideoConfig
-from runner.trace.derived import (
-    frame_count,
-    has_estimator,
-    interpolate,
-    optional_column,
-    pose_at,
-    position_at,
-    robot_specs,
-)
+from runner.trace.derived import frame_count, has_estimator, position_at, robot_specs
 from runner.trace.record import RobotTrace, Trace
 
 #: Length of the independently encoded pieces of every video, s of video.
@@ -42,8 +34,8 @@ SEGMENT_SECONDS = 2.0
 FOLLOW_SPAN = 2.0
 #: Height the overview and top cameras keep in view above the ground (the robots), m.
 ROBOT_HEIGHT = 0.15
-#: Columns of the true wheel angles (left, right), rad, which turn the wheels in the video when recorded.
-WHEEL_COLUMNS = ("phi_l", "phi_r")
+#: Spare room around what the overview frames, fraction of the half-image on each side.
+MARGIN = 0.04
 
 Progress = Callable[[int, int], None]
 
@@ -149,6 +141,13 @@ def _extent(trace: Trace) -> np.ndarray:
     return np.column_stack([xy, np.zeros(len(xy))])
 
 
+def _box(trace: Trace) -> np.ndarray:
+    """What the overview and top cameras must show: every path, trail and event, (2, 3) in m."""
+    box = bounds(_extent(trace), pad=0.25, min_size=1.0)
+    box[1, 2] = ROBOT_HEIGHT
+    return box
+
+
 def _camera_for(trace: Trace, config: VideoConfig) -> Callable[[float], Camera]:
     """The camera for each instant t (s) of the video."""
     if not trace.robots or any(len(robot.data) == 0 for robot in trace.robots):
@@ -159,11 +158,13 @@ def _camera_for(trace: Trace, config: VideoConfig) -> Callable[[float], Camera]:
         half = FOLLOW_SPAN / 2.0
         _, rig = fit(np.array([[-half, -half, 0.0], [half, half, ROBOT_HEIGHT]]), *OBLIQUE, width, height)
         return lambda t: rig.camera(np.append(position_at(robot, t), 0.0), width, height)
-    direction, up = TOP_DOWN if config.camera == "top" else OBLIQUE
-    box = bounds(_extent(trace), pad=0.25, min_size=1.0)
-    box[1, 2] = ROBOT_HEIGHT
-    target, rig = fit(box, direction, up, width, height)
-    camera = rig.camera(target, width, height)
+    band = panel_height(trace, width, height)  # the HUD and legend sit above what is framed
+    if config.camera == "top":
+        fitted = plan_view(_box(trace), width, height - band)
+    else:
+        target, rig = fit(_box(trace), *OBLIQUE, width, height - band, margin=MARGIN)
+        fitted = rig.camera(target, width, height - band)
+    camera = crop(fitted, 0, -band, width, height - band)
     return lambda t: camera
 
 
@@ -176,27 +177,18 @@ def _render_segments(
     """
     width, height = config.size
     camera_at = _camera_for(trace, config)
-    overlay = Overlay(trace, width, height, config.inset)
-    spinning = [_records_wheels(robot) for robot in trace.robots]
     finishing: H264Writer | None = None
     with ReplayScene(trace.scenario) as scene:
+        composer = Composer(
+            trace, scene, width, height, _box(trace), inset=config.inset, plan=config.camera == "top"
+        )
         try:
             for frames, path in segments:
                 writer = H264Writer(path, width, height, config.fps, faststart=False)
                 try:
                     for index in frames:
                         t = index / config.fps
-                        scene.place(
-                            [pose_at(robot, t) for robot in trace.robots],
-                            [
-                                interpolate(robot, t, WHEEL_COLUMNS) if spins else None
-                                for robot, spins in zip(trace.robots, spinning, strict=True)
-                            ],
-                        )
-                        camera = camera_at(t)
-                        image = scene.photograph(camera)
-                        overlay.draw(image, camera, t)
-                        writer.write(image)
+                        writer.write(composer.frame(camera_at(t), t))
                         frame_done()
                 except BaseException:
                     writer.kill()
@@ -212,12 +204,6 @@ def _render_segments(
         if finishing is not None:
             finishing.wait()
         return scene.renderer
-
-
-def _records_wheels(robot: RobotTrace) -> bool:
-    """Whether the Trace holds the robot's true wheel angles at every tick."""
-    columns = [optional_column(robot, name) for name in WHEEL_COLUMNS]
-    return all(c is not None and np.isfinite(c).all() for c in columns)
 
 
 def _worker(trace: Trace, config: VideoConfig, ranges: list[range], paths: list[Path], tasks, events) -> None:
