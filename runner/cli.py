@@ -26,6 +26,7 @@ import yaml
 from runner.analysis.baselines import compare, write_baseline
 from runner.errors import ScenarioError
 from runner.progress import bar
+from runner.render.quiet import VERBOSE_ENV
 from runner.scenario.schema import json_schema, load_scenarios
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -63,9 +64,17 @@ def _parser() -> argparse.ArgumentParser:
             cmd.add_argument(
                 "--baselines", type=Path, default=Path("baselines"), help="(default: baselines/)"
             )
-    render = commands.add_parser("render", help="re-render the video of results folders from their trace.npz")
+    render = commands.add_parser("render", help="render a new video of results folders from their trace.npz")
     render.add_argument("folders", nargs="+", type=Path, metavar="DIR", help="videos/<name>/ folders")
     _video_options(render, switch=False)
+    render.add_argument("--follow", metavar="ROBOT", help="follow this robot (implies --camera follow)")
+    render.add_argument(
+        "--output", metavar="NAME", help="file name in each folder (default: <name>.<camera>.<WxH>.mp4)"
+    )
+    for cmd in (*commands.choices.values(),):
+        cmd.add_argument(
+            "--verbose", action="store_true", help="let PyBullet's, EGL's and Mesa's own output through"
+        )
     lint = commands.add_parser("lint", help="validate scenario files without running them")
     lint.add_argument("paths", nargs="+", metavar="PATH")
     lint.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
@@ -121,6 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
         argv.insert(0, "run")
     args = _parser().parse_args(argv)
+    if getattr(args, "verbose", False):
+        os.environ[VERBOSE_ENV] = "1"  # read by every process that loads PyBullet's renderer, workers too
     if args.command == "schema":
         print(json.dumps(json_schema(), indent=2))
         return EXIT_OK
@@ -200,9 +211,12 @@ def _render(args) -> int:
     for folder in args.folders:
         try:
             resolved = yaml.safe_load((folder / "scenario.resolved.yaml").read_text(encoding="utf-8"))
-            config = VideoConfig.model_validate({**resolved["video"], **_video_flags(args), "enabled": True})
+            follow = {"camera": "follow", "follow": args.follow} if args.follow else {}
+            flags = {**resolved["video"], **follow, **_video_flags(args), "enabled": True}
+            config = VideoConfig.model_validate(flags)
             with bar(round(resolved["duration"] * config.fps), f"{folder.name} video", "frame") as shown:
-                path = render_results_dir(folder, config, progress=(lambda d, t: shown(d)) if shown else None)
+                progress = (lambda d, t: shown(d)) if shown else None
+                path = render_results_dir(folder, config, output=args.output, progress=progress)
             print(f"{folder}: rendered {path}")
         except (OSError, ValueError, VideoError) as exc:
             print(f"{folder}: cannot render: {exc}", file=sys.stderr)

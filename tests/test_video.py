@@ -6,6 +6,7 @@ and stay fast; frames are small (160 x 120).
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 
@@ -15,9 +16,11 @@ import pytest
 from pydantic import ValidationError
 
 from runner.assets import BUNDLED_URDF
-from runner.render.camera import OBLIQUE, TOP_DOWN, Rig, fit, look_at, perspective, project
-from runner.render.overlay import Overlay
-from runner.render.replay import EGL, TINY, ReplayScene
+from runner.render.camera import OBLIQUE, TOP_DOWN, Rig, crop, fit, look_at, perspective, project
+from runner.render.compose import Composer
+from runner.render.replay import TINY, ReplayScene
+from runner.render.trails import Trails
+from runner.render.overlay import painted_robots
 from runner.render.video import VideoError, render_results_dir, render_video
 from runner.scenario.video_config import VideoConfig
 from runner.sim.bullet import pybullet
@@ -114,21 +117,42 @@ def test_projection_of_the_target_is_the_image_centre_and_points_behind_are_flag
     assert in_front.tolist() == [True, True, True, False]
 
 
-@pytest.mark.parametrize("prefer_egl", [True, False], ids=["egl-if-available", "tiny"])
-def test_renderer_draws_a_world_point_at_its_projected_pixel(prefer_egl):
+def test_renderer_draws_a_world_point_at_its_projected_pixel_also_in_a_cropped_window():
     point = (0.7, -0.4, 0.03)
     camera = Rig(OBLIQUE[0], OBLIQUE[1], 2.5).camera((0.3, 0.0, 0.0), *SMALL)
-    with ReplayScene(synthetic_trace().scenario, prefer_egl=prefer_egl) as scene:
+    (expected,), _ = camera.project([point])
+    x0, y0 = int(expected[0]) - 10, int(expected[1]) - 8
+    window = crop(camera, x0, y0, x0 + 24, y0 + 20, scale=2)
+    with ReplayScene(synthetic_trace().scenario) as scene:
         c = scene.client
         shape = pybullet.createVisualShape(pybullet.GEOM_SPHERE, radius=0.02, physicsClientId=c)
         marker = pybullet.createMultiBody(baseVisualShapeIndex=shape, basePosition=point, physicsClientId=c)
-        _, _, _, _, segmentation = pybullet.getCameraImage(
-            *SMALL, camera.gl_view(), camera.gl_projection(), shadow=False, physicsClientId=c
-        )
-    rows, cols = np.nonzero(np.asarray(segmentation).reshape(SMALL[1], SMALL[0]) == marker)
-    assert len(rows) > 3
-    (expected,), _ = camera.project([point])
-    assert abs(cols.mean() - expected[0]) <= 1.0 and abs(rows.mean() - expected[1]) <= 1.0
+        for cam, origin, scale in ((camera, (0, 0), 1), (window, (x0, y0), 2)):
+            _, _, _, _, segmentation = pybullet.getCameraImage(
+                cam.width, cam.height, cam.gl_view(), cam.gl_projection(), shadow=False,
+                renderer=pybullet.ER_TINY_RENDERER, physicsClientId=c,
+            )  # fmt: skip
+            rows, cols = np.nonzero(np.asarray(segmentation).reshape(cam.height, cam.width) == marker)
+            assert len(rows) > 3
+            u, v = (
+                (cols.mean() + 0.5) / scale - 0.5 + origin[0],
+                (rows.mean() + 0.5) / scale - 0.5 + origin[1],
+            )
+            assert abs(u - expected[0]) <= 1.0 and abs(v - expected[1]) <= 1.0
+
+
+def test_each_robot_body_takes_its_colour_and_its_wheels_stay_dark():
+    trace = synthetic_trace()
+    trace.scenario["robots"][0]["color"] = [0.1, 0.3, 0.9]
+    camera = Rig(*TOP_DOWN, 0.8).camera((0.0, 0.0, 0.0), *SMALL)
+    with ReplayScene(trace.scenario) as scene:
+        scene.place([(np.array([0.0, 0.0, 0.05]), np.array([0.0, 0.0, 0.0, 1.0]))], [None])
+        image = scene.photograph(camera).astype(int)
+    robot = (image != 255).any(axis=2)
+    blue = robot & (image[:, :, 2] > image[:, :, 0] + 60)
+    dark = robot & (image.max(axis=2) < 60)
+    orange = robot & (image[:, :, 0] > image[:, :, 2] + 60)
+    assert blue.sum() > 0.5 * robot.sum() and dark.sum() > 20 and orange.sum() == 0
 
 
 def test_fit_keeps_the_box_inside_the_image():
@@ -148,21 +172,32 @@ def test_fit_keeps_the_box_inside_the_image():
 # --- overlays and the trace views ---------------------------------------------------------------------
 
 
-def test_overlay_draws_a_trail_point_at_its_projected_pixel():
+def test_trail_is_drawn_at_its_projected_pixel():
     trace = synthetic_trace(duration=1.0)
     data = trace.robots[0].data.copy()
-    for name, value in (("x_ref", 0.7), ("y_ref", -0.4), ("x", 0.7), ("y", -0.4)):
-        data[:, COLUMNS.index(name)] = value  # everything drawn sits on one world point
+    for name, value in (("x", 0.7), ("y", -0.4)):
+        data[:, COLUMNS.index(name)] = value  # the whole trail sits on one world point
     trace = Trace(trace.scenario, (RobotTrace("robot", data),))
     camera = Rig(OBLIQUE[0], OBLIQUE[1], 2.5).camera((0.0, 0.0, 0.0), 320, 240)
-    frame = np.zeros((240, 320, 3), np.uint8)
-    Overlay(trace, 320, 240).draw(frame, camera, 0.5)
+    trails = Trails(painted_robots(trace), 3, [0.0])
+    frame = trails.image(lambda cam: np.zeros((240, 320, 3), np.uint8), camera, 0.5)
     (expected,), _ = camera.project([[0.7, -0.4, 0.0]])
-    assert expected[0] > 160 and expected[1] > 120  # clear of the HUD, top left
-    rows, cols = np.nonzero(frame[120:, 160:].any(axis=2))
-    weights = frame[120:, 160:].max(axis=2)[rows, cols].astype(float)
-    assert abs(np.average(cols, weights=weights) + 160 - expected[0]) <= 1.0
-    assert abs(np.average(rows, weights=weights) + 120 - expected[1]) <= 1.0
+    rows, cols = np.nonzero(frame.any(axis=2))
+    weights = frame.max(axis=2)[rows, cols].astype(float)
+    assert len(rows) > 3
+    assert abs(np.average(cols, weights=weights) - expected[0]) <= 1.0
+    assert abs(np.average(rows, weights=weights) - expected[1]) <= 1.0
+
+
+def test_trails_drawn_incrementally_equal_trails_drawn_at_once():
+    trace = synthetic_trace(duration=8.0, estimator=True)
+    camera = Rig(*TOP_DOWN, 4.0).camera((0.0, 0.0, 0.0), *SMALL)
+    floor = lambda cam: np.full((SMALL[1], SMALL[0], 3), 200, np.uint8)  # noqa: E731
+    stepped = Trails(painted_robots(trace), 2, [0.0])
+    for t in np.arange(0.0, 7.0, 0.3):
+        stepped.image(floor, camera, t)
+    at_once = Trails(painted_robots(trace), 2, [0.0]).image(floor, camera, 7.05)
+    np.testing.assert_array_equal(stepped.image(floor, camera, 7.05), at_once)
 
 
 def test_covariance_ellipse_has_the_95_percent_axes():
@@ -174,21 +209,32 @@ def test_covariance_ellipse_has_the_95_percent_axes():
     assert covariance_ellipse((0, 0), 0.01, 0.05, 0.01) is None  # not positive semi-definite
 
 
-def test_estimator_overlays_and_events_change_the_picture():
-    event = {"t": 1.0, "robot": "robot", "kind": "push", "label": "push 5 N", "x": 0.5, "y": 0.5}
+def test_estimator_overlays_change_the_picture_and_event_labels_show_for_a_while():
+    event = {
+        "t": 1.0,
+        "robot": "robot",
+        "kind": "motor",
+        "phase": "start",
+        "label": "motor",
+        "x": 0.3,
+        "y": -0.2,
+    }
     plain = synthetic_trace()
     rich = synthetic_trace(estimator=True, events=(event,))
-    camera = Rig(*TOP_DOWN, 4.0).camera((0.0, 0.0, 0.0), *SMALL)
+    camera = Rig(*TOP_DOWN, 4.0).camera((0.0, 0.0, 0.0), 320, 240)
+    box = np.array([[-1.5, -1.5, 0.0], [1.5, 1.5, 0.15]])
     frames = {}
-    for name, trace, t in (("plain", plain, 1.5), ("rich", rich, 1.5), ("after", rich, 2.6)):
-        frame = np.zeros((SMALL[1], SMALL[0], 3), np.uint8)
-        Overlay(trace, *SMALL, inset=True).draw(frame, camera, t)
-        frames[name] = frame
-    (event_px,), _ = camera.project([[0.5, 0.5, 0.0]])
-    u, v = np.round(event_px).astype(int)
-    ring = (slice(v - 12, v + 13), slice(u - 12, u + 13))
-    assert frames["rich"][ring].sum() > frames["after"][ring].sum()  # the event shows for 1.5 s only
+    for name, trace in (("plain", plain), ("rich", rich)):
+        with ReplayScene(trace.scenario) as scene:
+            frames[name] = Composer(trace, scene, 320, 240, box, inset=True, plan=False).frame(camera, 1.5)
     assert (frames["rich"] != frames["plain"]).any(axis=2).sum() > 50
+    with ReplayScene(rich.scenario) as scene:
+        overlay = Composer(rich, scene, 320, 240, box, inset=False, plan=False).overlay
+    labels = {}
+    for t in (0.9, 1.5, 2.6):
+        labels[t] = np.zeros((240, 320, 3), np.uint8)
+        overlay.draw_over(labels[t], camera, t)
+    assert not labels[0.9].any() and labels[1.5].any() and not labels[2.6].any()  # shown for 1.5 s
 
 
 def test_poses_are_interpolated_between_ticks():
@@ -244,9 +290,10 @@ def test_video_is_h264_of_the_configured_size_and_length(first_render):
     meta, frames = decode(folder / "first.mp4")
     assert meta["codec"].startswith("h264") and meta["size"] == SMALL
     assert frames.shape == (90, SMALL[1], SMALL[0], 3) == (info["frames"], SMALL[1], SMALL[0], 3)
-    assert info["renderer"] in (EGL, TINY) and info["segments"] == 2
+    assert info["renderer"] == TINY and info["segments"] == 2
     described = ffmpeg_info(folder / "first.mp4")
-    assert "h264 (High)" in described and "yuv420p" in described and "Duration: 00:00:03.00" in described
+    assert "h264 (High)" in described and "Duration: 00:00:03.00" in described
+    assert "yuv420p(tv, bt709, progressive)" in described  # matrix, primaries, transfer: all BT.709
     assert calls[0] == (0, 90) and calls[-1] == (90, 90) and len(calls) == 91
     assert sorted(p.name for p in folder.iterdir()) == ["first.mp4", "trace.npz"]  # no leftovers
 
@@ -260,8 +307,10 @@ def test_frames_change_over_time(first_render):
 
 def test_rerender_from_the_results_folder_gives_the_same_frames(first_render):
     folder, config, _, _ = first_render
-    assert render_results_dir(folder, config) == folder / "synthetic.mp4"
-    np.testing.assert_array_equal(decode(folder / "first.mp4")[1], decode(folder / "synthetic.mp4")[1])
+    assert render_results_dir(folder, config) == folder / "synthetic.overview.160x120.mp4"
+    np.testing.assert_array_equal(
+        decode(folder / "first.mp4")[1], decode(folder / "synthetic.overview.160x120.mp4")[1]
+    )
 
 
 def test_parallel_render_gives_the_same_frames(first_render, tmp_path):
@@ -298,8 +347,18 @@ def test_cli_writes_video_and_figures_and_no_video_writes_none(tmp_path):
     assert (folder / "tiny.mp4").stat().st_size > 0
     assert {"trajectory.png", "gain.png", "error_x.png"} <= {p.name for p in folder.iterdir()}
     first = (folder / "tiny.mp4").read_bytes()
-    assert main(["render", str(folder), "--fps", "10"]) == 0  # the same settings: the same file
-    assert (folder / "tiny.mp4").read_bytes() == first
+    assert main(["render", str(folder), "--fps", "10"]) == 0  # the same settings: the same frames
+    assert (folder / "tiny.mp4").read_bytes() == first  # the run's own video is left alone
+    np.testing.assert_array_equal(
+        decode(folder / "tiny.mp4")[1], decode(folder / "tiny.overview.160x120.mp4")[1]
+    )
+    assert main(["render", str(folder), "--follow", "robot", "--output", "mine.mp4"]) == 0
+    renders = json.loads((folder / "run.json").read_text())["renders"]
+    assert [(r["path"], r["camera"], r["follow"]) for r in renders] == [
+        ("tiny.overview.160x120.mp4", "overview", None),
+        ("mine.mp4", "follow", "robot"),
+    ]
+    assert renders[1]["frames"] == 20 and (folder / "mine.mp4").stat().st_size > 0
     assert main([str(scenario), "--out", str(tmp_path / "b"), "--no-video", "--no-figures"]) == 0
     assert not list((tmp_path / "b" / "tiny").glob("*.mp4")) and not list(
         (tmp_path / "b" / "tiny").glob("*.png")

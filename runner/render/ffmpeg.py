@@ -17,8 +17,17 @@ import numpy as np
 
 from runner.errors import RunnerError
 
+#: Constant rate factor of libx264, chosen by measurement (README, Videos: size against text edges).
+CRF = 20
+#: RGB -> YUV with the BT.709 matrix into limited ("tv") range, and the stream tagged so: players
+#: that read the tags (browsers do) show the colours that were rendered.
+COLOUR = (
+    "-vf", "scale=out_color_matrix=bt709:out_range=tv,"
+    "setparams=color_primaries=bt709:color_trc=bt709:colorspace=bt709:range=tv",
+    "-colorspace", "bt709", "-color_primaries", "bt709", "-color_trc", "bt709", "-color_range", "tv",
+)  # fmt: skip
 #: libx264 settings every segment shares (browsers play H.264 High, yuv420p).
-X264 = ("-c:v", "libx264", "-preset", "veryfast", "-crf", "23", "-pix_fmt", "yuv420p")
+X264 = ("-c:v", "libx264", "-preset", "veryfast", "-crf", str(CRF), "-pix_fmt", "yuv420p", *COLOUR)
 
 
 class EncoderError(RunnerError):

@@ -139,17 +139,16 @@ class ReplayScene:
 
     def _render(self, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
         """RGB (h, w, 3) uint8 and robot coverage (h, w) float32 0..1 of one window."""
-        with quiet():
-            _, _, rgba, _, segmentation = pybullet.getCameraImage(
-                camera.width,
-                camera.height,
-                camera.gl_view(),
-                camera.gl_projection(),
-                shadow=0,
-                renderer=pybullet.ER_TINY_RENDERER,
-                physicsClientId=self.client,
-                **LIGHT,
-            )
+        _, _, rgba, _, segmentation = pybullet.getCameraImage(  # the TinyRenderer prints nothing
+            camera.width,
+            camera.height,
+            camera.gl_view(),
+            camera.gl_projection(),
+            shadow=0,
+            renderer=pybullet.ER_TINY_RENDERER,
+            physicsClientId=self.client,
+            **LIGHT,
+        )
         shape = (camera.height, camera.width)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(*shape, 4)[:, :, :3]
         alpha = (np.asarray(segmentation).reshape(shape) >= 0).astype(np.float32)

@@ -8,6 +8,7 @@ same whether one process renders the segments in turn or `jobs` processes share 
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 import os
 import queue
@@ -85,17 +86,43 @@ def render_video(
     }
 
 
+def render_name(trace: Trace, config: VideoConfig) -> str:
+    """The file a re-render writes by default: the run's name, camera, followed robot and size, e.g.
+    `push.top.1280x720.mp4` (never the run's own `push.mp4`)."""
+    camera = config.camera + (f"-{_followed(trace, config.follow).name}" if config.camera == "follow" else "")
+    return f"{trace.scenario['name']}.{camera}.{config.size[0]}x{config.size[1]}.mp4"
+
+
 def render_results_dir(
-    results_dir: str | Path, config: VideoConfig, *, progress: Progress | None = None
+    results_dir: str | Path,
+    config: VideoConfig,
+    *,
+    output: str | None = None,
+    progress: Progress | None = None,
 ) -> Path:
-    """Re-render `results_dir/<name>.mp4` from `results_dir/trace.npz`, not simulating; returns its path."""
+    """Render a new video of `results_dir` from its trace.npz, not simulating; returns its path.
+
+    It is written as `output` (a file name inside the folder) or as `render_name(...)`, and listed
+    with its settings under "renders" in the folder's run.json (when there is one).
+    """
     results_dir = Path(results_dir)
     source = results_dir / "trace.npz"
     if not source.is_file():
         raise VideoError(f"{source}: no such file (a results folder holds the trace.npz of a run)")
     trace = Trace.load_npz(source)
-    out_path = results_dir / f"{trace.scenario['name']}.mp4"
-    render_video(trace, out_path, config=config, progress=progress)
+    name = output or render_name(trace, config)
+    if Path(name).name != name or not name.endswith(".mp4"):
+        raise VideoError(f"--output must be a file name ending in .mp4, without folders (got {name!r})")
+    out_path = results_dir / name
+    info = render_video(trace, out_path, config=config, progress=progress)
+    run_json = results_dir / "run.json"
+    if run_json.is_file():
+        record = json.loads(run_json.read_text(encoding="utf-8"))
+        settings = config.model_dump(mode="json", exclude={"enabled", "jobs"})
+        entry = {**settings, **info, "path": name}
+        record["renders"] = [r for r in record.get("renders", []) if r.get("path") != name] + [entry]
+        text = json.dumps(record, indent=2) + "\n"
+        write_atomically(run_json, lambda path: path.write_text(text, encoding="utf-8"))
     return out_path
 
 
