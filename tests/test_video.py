@@ -18,9 +18,9 @@ from pydantic import ValidationError
 from runner.assets import BUNDLED_URDF
 from runner.render.camera import OBLIQUE, TOP_DOWN, Rig, crop, fit, look_at, perspective, project
 from runner.render.compose import Composer
+from runner.render.overlay import painted_robots
 from runner.render.replay import TINY, ReplayScene
 from runner.render.trails import Trails
-from runner.render.overlay import painted_robots
 from runner.render.video import VideoError, render_results_dir, render_video
 from runner.scenario.video_config import VideoConfig
 from runner.sim.bullet import pybullet

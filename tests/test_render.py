@@ -1,0 +1,149 @@
+"""The video's parts: quiet C output, text, the HUD, dashes, disturbances and colour fidelity."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+from test_video import decode, synthetic_trace
+
+from runner.render.disturb import PUSH_SHOWN, actions, zones
+from runner.render.draw import dashes
+from runner.render.ffmpeg import H264Writer
+from runner.render.hud import Hud
+from runner.render.overlay import painted_robots
+from runner.render.text import MIN_CAP_HEIGHT, Text
+
+NOISE = (b"EGL", b"GL_", b"Mesa", b"pybullet build", b"Version")
+
+CHILD = textwrap.dedent(
+    """
+    import ctypes, os, sys
+    from runner.render.quiet import quiet
+    libc = ctypes.CDLL(None)
+    with quiet():
+        libc.puts(b"from C, buffered")      # stdout is a pipe: C buffers this line
+        os.write(2, b"from C, stderr\\n")
+    print("after", flush=True)
+    """
+)
+
+
+def clean_env(**extra) -> dict:
+    """An environment like CI's: `env -i HOME=... PATH=...`."""
+    return {"HOME": os.environ.get("HOME", "/tmp"), "PATH": os.environ.get("PATH", "/usr/bin"), **extra}
+
+
+@pytest.mark.parametrize("verbose", [False, True])
+def test_quiet_silences_c_output_at_the_descriptor_level_unless_verbose(verbose):
+    env = clean_env(**({"RUNNER_VERBOSE": "1"} if verbose else {}))
+    child = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, env=env, check=True)
+    if verbose:
+        assert b"from C, buffered" in child.stdout and b"from C, stderr" in child.stderr
+    else:
+        assert child.stdout == b"after\n" and child.stderr == b""
+
+
+def test_a_run_with_a_video_rendered_by_two_workers_prints_nothing_from_the_libraries(tmp_path):
+    scenario = tmp_path / "tiny.yaml"
+    scenario.write_text(
+        "duration: 4.5\nfigures: false\nvideo: {size: [96, 64], fps: 4, jobs: 2}\n"
+        "robot: {initial_pose: {x: 1.2, y: 0, theta: 1.57}}\npath: {type: circle, radius: 1.0, period: 20}\n"
+    )
+    child = subprocess.run(
+        [sys.executable, "-m", "runner", str(scenario), "--out", str(tmp_path / "out")],
+        capture_output=True,
+        env=clean_env(),
+        cwd=tmp_path,
+        check=True,
+    )
+    output = child.stdout + child.stderr
+    assert not [word for word in NOISE if word in output], output.decode(errors="replace")
+    assert (tmp_path / "out" / "tiny" / "tiny.mp4").stat().st_size > 0
+
+
+def test_outline_and_fill_are_laid_out_together_and_text_stays_legible():
+    text = Text(cap_height=4)  # asked for less than the minimum
+    left, top, right, bottom = _bbox(text.patch("H", (255, 255, 255), None)[:, :, 3] > 128)
+    assert bottom - top + 1 >= MIN_CAP_HEIGHT
+    label = "friction 0.02/0.006"
+    fill = text.patch(label, (255, 255, 255), None)[:, :, 3] > 128
+    outlined = text.patch(label, (255, 255, 255), (0, 0, 0))
+    assert fill.shape == outlined.shape[:2]
+    white = (outlined[:, :, :3].min(axis=2) > 128) & (outlined[:, :, 3] > 128)
+    assert (white != fill).sum() <= 0.02 * fill.sum()  # the fill sits exactly where the plain glyphs are
+    assert ((outlined[:, :, 3] > 128) & ~white).sum() > fill.sum() / 2  # and the outline around it
+
+
+def _bbox(mask: np.ndarray) -> tuple[int, int, int, int]:
+    rows, cols = np.nonzero(mask)
+    return cols.min(), rows.min(), cols.max(), rows.max()
+
+
+def test_hud_is_as_wide_at_every_instant_and_labels_its_quantities():
+    trace = synthetic_trace(duration=3.0)
+    hud = Hud(painted_robots(trace), actions(trace), Text(12, mono=True))
+    widths = set()
+    for t in (0.0, 1.23, 2.9):
+        frame = np.zeros((240, 640, 3), np.uint8)
+        hud.draw(frame, t)
+        widths.add(int(np.nonzero(frame.any(axis=2).any(axis=0))[0].max()))
+    assert len(widths) == 1
+    assert "e (cm)" in hud.header and "g (1/m²)" in hud.header
+    assert hud._row(0, 12.345, 29.5).split()[-2:] == ["12.3", "29.5"]
+
+
+def test_dashes_keep_their_pattern_across_pieces_and_reach_the_end():
+    line = np.array([[0.0, 0.0], [10.0, 0.0], [23.0, 0.0]])
+    whole = dashes(line, 4.0, 2.0)
+    assert [(p[0, 0], p[-1, 0]) for p in whole] == [(0, 4), (6, 10), (12, 16), (18, 22)]
+    pieces = dashes(line[:2], 4.0, 2.0) + dashes(line[1:], 4.0, 2.0, phase=10.0)
+    assert [(p[0, 0], p[-1, 0]) for p in pieces] == [(p[0, 0], p[-1, 0]) for p in whole]
+    assert dashes(np.array([[0.0, 0.0], [5.0, 0.0]]), 4.0, 2.0)[-1][-1, 0] == 4.0
+    assert dashes(np.array([[0.0, 0.0], [3.0, 0.0]]), 4.0, 2.0)[-1][-1, 0] == 3.0  # ends inside a dash
+
+
+def test_disturbances_act_from_start_to_end_and_zones_come_from_the_scenario():
+    events = (
+        {
+            "t": 2.0,
+            "robot": "robot",
+            "kind": "force",
+            "phase": "start",
+            "label": "force 13 N",
+            "x": 0,
+            "y": 0,
+        },
+        {"t": 1.0, "robot": "robot", "kind": "push", "phase": "start", "label": "push", "x": 0, "y": 0},
+        {"t": 2.5, "robot": "robot", "kind": "force", "phase": "end", "label": "force ends", "x": 0, "y": 0},
+        {"t": 0.5, "robot": "robot", "kind": "link", "phase": "start", "label": "link", "x": 0, "y": 0},
+    )
+    trace = synthetic_trace(events=events)
+    trace.scenario["disturbances"] = [
+        {"type": "push", "at": 1.0, "impulse": [3.0, 4.0, 0.0]},
+        {"type": "force", "at": 2.0, "duration": 0.5, "force": [0.0, -13.0, 0.0]},
+        {"type": "link", "at": 0.5, "latency": 0.1},
+        {"type": "friction_patch", "zone": {"center": [1, 2], "size": [1, 0.5]}, "lateral_friction": 0.1},
+    ]
+    found = {a.kind: a for a in actions(trace)}
+    assert (found["push"].t0, found["push"].t1, found["push"].vector) == (1.0, 1.0 + PUSH_SHOWN, (3.0, 4.0))
+    assert (found["force"].t0, found["force"].t1, found["force"].vector) == (2.0, 2.5, (0.0, -13.0))
+    assert found["link"].acts(2.9) and not found["link"].acts(0.4) and found["link"].vector is None
+    (zone,) = zones(trace)
+    assert zone.center == (1.0, 2.0) and zone.size == (1.0, 0.5) and zone.kind == "friction_patch"
+
+
+def test_colours_survive_encoding_and_decoding(tmp_path):
+    colours = [(200, 60, 40), (30, 90, 220), (226, 226, 222)]
+    with H264Writer(tmp_path / "flat.mp4", 64, 48, 10) as writer:
+        for colour in colours:
+            for _ in range(3):
+                writer.write(np.full((48, 64, 3), colour, np.uint8))
+    _, frames = decode(tmp_path / "flat.mp4")
+    for i, colour in enumerate(colours):
+        decoded = frames[3 * i + 1, 24, 32].astype(int)
+        assert np.abs(decoded - colour).max() <= 4, (colour, decoded)
