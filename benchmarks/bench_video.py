@@ -1,13 +1,15 @@
-"""Video rendering against its floor, the default video's wall time, and memory against run length.
+"""Video rendering against the bare renderer, the default video's wall time, and memory against length.
 
-1. Frames per second of `render_video` (replay + camera + overlays + H.264 encode + join) against the
-   bare floor: the same getCameraImage calls (same renderer, size, matrices and shadow flag) piped
-   into one ffmpeg with the same settings. Interleaved repetitions in this one run; medians and ratio.
+1. ms per frame of `render_video` (floor, trails, robots, overlays, H.264 encode, join; one process)
+   against the bare renderer: PyBullet's own picture of the same scene (plane + robots, EGL plugin
+   where it loads, with shadows, else the TinyRenderer) through the same camera, piped into one ffmpeg
+   with the same settings. Interleaved repetitions in this one run, at 640x480 and 1280x720; medians
+   and their ratio.
 2. Wall time of the default video of scenarios/circle_drift.yaml (and with jobs=2).
 3. Peak RSS of rendering a 120 s and a 20 s run of scenarios/circle.yaml, each in a fresh process:
    the render process itself, and its largest child (an ffmpeg).
 
-    python benchmarks/bench_video.py [--repeats 3] [--seconds 10] [--size 640x480] [--skip-rss]
+    python benchmarks/bench_video.py [--repeats 3] [--seconds 10] [--sizes 640x480 1280x720] [--skip-rss]
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ import yaml
 
 import runner
 from runner.render.ffmpeg import H264Writer
-from runner.render.replay import EGL, ReplayScene, silenced
+from runner.render.quiet import quiet
 from runner.render.video import _camera_for, render_video
 from runner.scenario.video_config import VideoConfig
 from runner.sim.bullet import pybullet
@@ -52,39 +54,39 @@ def scenario_copy(source: Path, folder: Path, duration: float) -> Path:
 
 
 def floor_fps(trace: Trace, config: VideoConfig, out: Path) -> tuple[float, str]:
-    """Frames per second of the bare floor for the video `render_video` would make of `trace`."""
+    """Frames per second of the bare renderer for the video `render_video` would make of `trace`."""
     width, height = config.size
     camera = _camera_for(trace, config)(0.0)
     frames = frame_count(trace.scenario["duration"], config.fps)
-    with ReplayScene(trace.scenario) as probe:  # only to learn which renderer this machine gets
-        renderer = probe.renderer
     start = time.perf_counter()
     client = pybullet.connect(pybullet.DIRECT)
+    renderer = "tiny"
     try:
-        if renderer == EGL:
-            with silenced():
-                origin = importlib.util.find_spec("eglRenderer").origin
-                pybullet.loadPlugin(origin, "_eglRendererPlugin", physicsClientId=client)
+        spec = importlib.util.find_spec("eglRenderer")
+        if spec is not None:
+            with quiet():
+                plugin = pybullet.loadPlugin(spec.origin, "_eglRendererPlugin", physicsClientId=client)
+            renderer = "egl" if plugin >= 0 else renderer
         pybullet.loadURDF(str(Path(pybullet_data.getDataPath()) / "plane.urdf"), physicsClientId=client)
         for spec in trace.scenario["robots"]:
             pybullet.loadURDF(spec["urdf"], (0, 0, 0.05), physicsClientId=client)
-        flavour = pybullet.ER_BULLET_HARDWARE_OPENGL if renderer == EGL else pybullet.ER_TINY_RENDERER
+        flavour = pybullet.ER_BULLET_HARDWARE_OPENGL if renderer == "egl" else pybullet.ER_TINY_RENDERER
         with H264Writer(out, width, height, config.fps) as writer:
             for _ in range(frames):
-                with silenced():  # as the runner does: the plugin prints on its first images
+                with quiet():  # the plugin prints on its first images
                     _, _, rgba, _, _ = pybullet.getCameraImage(
                         width,
                         height,
                         camera.gl_view(),
                         camera.gl_projection(),
-                        shadow=renderer == EGL,
+                        shadow=renderer == "egl",
                         renderer=flavour,
                         flags=pybullet.ER_NO_SEGMENTATION_MASK,
                         physicsClientId=client,
                     )
                 writer.write(rgba.reshape(height, width, 4)[:, :, :3])
     finally:
-        with silenced():
+        with quiet():
             pybullet.disconnect(physicsClientId=client)
     return frames / (time.perf_counter() - start), renderer
 
@@ -96,35 +98,32 @@ def cpu_seconds() -> float:
 
 
 def compare_with_floor(trace: Trace, config: VideoConfig, repeats: int, folder: Path) -> None:
-    """Interleave the runner and the floor `repeats` times; print medians of frames/s and CPU ms/frame."""
-    fps = {"runner": [], "floor": []}
-    cpu = {"runner": [], "floor": []}
+    """Interleave the runner and the bare renderer `repeats` times; print medians of wall and CPU
+    ms per frame and their ratio."""
+    wall = {"runner": [], "bare renderer": []}
+    cpu = {"runner": [], "bare renderer": []}
     for _ in range(repeats):
         before = cpu_seconds()
         info = render_video(trace, folder / "pipeline.mp4", config=config)
         cpu["runner"].append((cpu_seconds() - before) / info["frames"] * 1000)
-        fps["runner"].append(info["frames"] / info["wall_time_s"])
+        wall["runner"].append(info["wall_time_s"] / info["frames"] * 1000)
         before = cpu_seconds()
         floor, renderer = floor_fps(trace, config, folder / "floor.mp4")
-        cpu["floor"].append((cpu_seconds() - before) / info["frames"] * 1000)
-        fps["floor"].append(floor)
-    frames = frame_count(trace.scenario["duration"], config.fps)
+        cpu["bare renderer"].append((cpu_seconds() - before) / info["frames"] * 1000)
+        wall["bare renderer"].append(1000 / floor)
     print(
-        f"render+overlay+encode, {frames} frames at {config.size[0]}x{config.size[1]}, {renderer}, "
-        f"{repeats} repetitions:"
+        f"{info['frames']} frames at {config.size[0]}x{config.size[1]}, jobs={config.jobs}, "
+        f"bare renderer {renderer}, {repeats} interleaved repetitions:"
     )
-    for name in fps:
-        each = ", ".join(f"{f:.1f}" for f in fps[name])
+    for name in wall:
+        each = ", ".join(f"{f:.1f}" for f in wall[name])
         print(
-            f"  {name:7s} {statistics.median(fps[name]):5.1f} frames/s (each: {each}); "
+            f"  {name:14s} {statistics.median(wall[name]):5.1f} ms/frame wall (each: {each}); "
             f"CPU {statistics.median(cpu[name]):5.1f} ms/frame"
         )
-    wall = statistics.median(fps["floor"]) / statistics.median(fps["runner"])
-    cpu_ratio = statistics.median(cpu["runner"]) / statistics.median(cpu["floor"])
-    print(
-        f"  ratio   {wall:.2f}x the floor's wall time per frame (target <= 1.2), "
-        f"{cpu_ratio:.2f}x its CPU time per frame"
-    )
+    ratio = statistics.median(wall["runner"]) / statistics.median(wall["bare renderer"])
+    cpu_ratio = statistics.median(cpu["runner"]) / statistics.median(cpu["bare renderer"])
+    print(f"  ratio          {ratio:.2f}x the bare renderer's wall time per frame, {cpu_ratio:.2f}x its CPU")
 
 
 def default_video(folder: Path) -> None:
@@ -191,7 +190,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated length of the compared video")
-    parser.add_argument("--size", default="640x480")
+    parser.add_argument("--sizes", nargs="+", default=["640x480", "1280x720"])
     parser.add_argument("--skip-rss", action="store_true")
     parser.add_argument(
         "--render-only", nargs=2, type=Path, metavar=("TRACE_NPZ", "OUT_MP4"), help=argparse.SUPPRESS
@@ -203,7 +202,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         trace = runner.run(scenario_copy(REPO / "scenarios" / "circle.yaml", folder, args.seconds)).trace
-        compare_with_floor(trace, VideoConfig(size=args.size), args.repeats, folder)
+        for size in args.sizes:
+            compare_with_floor(trace, VideoConfig(size=size, jobs=1), args.repeats, folder)
         default_video(folder)
         if not args.skip_rss:
             for duration in (20.0, 120.0):

@@ -34,14 +34,18 @@ def cap_height(height: int) -> float:
 BAND_LIMIT = 0.3
 
 
-def panel_height(trace: Trace, width: int, height: int) -> int:
-    """Rows (px) at the top of the frame the HUD and legend take, at most BAND_LIMIT of `height`."""
+def panel_bands(trace: Trace, width: int, height: int) -> tuple[int, int]:
+    """Rows (px) the HUD and legend take at the top and the bottom of the frame, together at most
+    BAND_LIMIT of `height`."""
     robots = painted_robots(trace)
     text = Text(cap_height(height))
     hud = Hud(robots, actions(trace), Text(cap_height(height), mono=True))
     legend = Legend(robots, text, line_width(height))
-    rows = max(hud.rows(len(robots)), legend.image.shape[0])
-    return min(round(BAND_LIMIT * height), rows + text.line // 2)
+    on_top = legend.top(width, hud.width)
+    top = max(hud.rows(len(robots)), legend.image.shape[0] if on_top else 0) + text.line // 2
+    bottom = 0 if on_top else legend.image.shape[0]
+    scale = min(1.0, BAND_LIMIT * height / (top + bottom))
+    return round(top * scale), round(bottom * scale)
 
 
 class Composer:
@@ -60,6 +64,7 @@ class Composer:
         self.trails = Trails(self.overlay.robots, thickness, lanes)
         self.hud = Hud(self.overlay.robots, acting, Text(cap_height(height), mono=True))
         self.legend = Legend(self.overlay.robots, text, thickness)
+        self._legend_on_top = self.legend.top(width, self.hud.width)
         duration = float(trace.scenario["duration"])
         chart = (round(0.36 * width), round(0.30 * height))
         self.chart = StripChart(self.overlay.robots, duration, *chart, text) if inset else None
@@ -79,7 +84,7 @@ class Composer:
         self.scene.compose(image, camera)
         self.overlay.draw_over(image, camera, t)
         self.hud.draw(image, t)
-        self.legend.draw(image)
+        self.legend.draw(image, self._legend_on_top)
         if self.chart is not None:
             self.chart.draw(image, t)
         return image

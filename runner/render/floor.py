@@ -22,6 +22,8 @@ GRID = {"overview": (205, 205, 200), "plan": (226, 226, 226)}
 ZONE_COLORS = {"friction_patch": (70, 140, 215), "payload": (150, 80, 190)}
 TRIGGER_COLOR = (215, 140, 20)
 INK = (40, 40, 40)
+#: How far the grid reaches beyond what the camera frames, m.
+GRID_BEYOND = 8.0
 
 
 class Floor:
@@ -31,7 +33,7 @@ class Floor:
         """`extent` (2, 3): the box (m) the grid must cover at least."""
         self.zones, self.text, self.thickness = zones, text, thickness
         self.style = "plan" if plan else "overview"
-        lo, hi = np.floor(extent[0, :2]) - 2.0, np.ceil(extent[1, :2]) + 2.0
+        lo, hi = np.floor(extent[0, :2]) - GRID_BEYOND, np.ceil(extent[1, :2]) + GRID_BEYOND
         self._grid = [((x, lo[1]), (x, hi[1])) for x in np.arange(lo[0], hi[0] + 0.5)]
         self._grid += [((lo[0], y), (hi[0], y)) for y in np.arange(lo[1], hi[1] + 0.5)]
         self._cached: tuple[Camera, np.ndarray] | None = None

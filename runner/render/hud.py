@@ -18,8 +18,8 @@ from runner.render.text import Text
 PANEL = (255, 255, 255)
 BORDER = (170, 170, 170)
 INK = (25, 25, 25)
-#: The legend's key to the HUD's columns.
-KEY = ("e = position error, cm", "g = adaptive gain, 1/m²")
+#: The HUD's key to its columns.
+KEY = "e = position error, g = gain"
 
 
 def _panel(frame: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> None:
@@ -37,7 +37,7 @@ class Hud:
         self.actions = [a for a in actions if a.kind not in ARROWS]
         self.name_width = max(len(r.record.name) for r in robots)
         header = f"  {'robot':<{self.name_width}}  e (cm)  g (1/m²)"
-        widest = [header, self._row(0, 9999.9, 999.9)]
+        widest = [header, KEY, self._row(0, 9999.9, 999.9)]
         widest += [self._status(a, 9999, 9999) for a in self.actions]
         self.pad = mono.line // 2
         self.width = max(mono.width(s) for s in widest) + 2 * self.pad
@@ -52,10 +52,10 @@ class Hud:
 
     def rows(self, robots: int) -> int:
         """Height (px) of the HUD with `robots` robot rows and the most disturbance lines at once."""
-        return self.mono.line * (2 + robots + len(self.actions)) + 2 * self.pad
+        return self.mono.line * (3 + robots + len(self.actions)) + 2 * self.pad
 
     def draw(self, frame: np.ndarray, t: float) -> None:
-        lines: list[tuple[str, RGB | None]] = [(f"t = {t:6.2f} s", None), (self.header, None)]
+        lines: list[tuple[str, RGB | None]] = [(f"t = {t:6.2f} s", None), (KEY, None), (self.header, None)]
         for i, robot in enumerate(self.robots):
             k = _tick(robot, t)
             lines.append((self._row(i, 100.0 * robot.position_error[k], robot.record["g"][k]), robot.color))
@@ -85,7 +85,8 @@ def _dropped(robot: Painted, action: Action, t: float) -> tuple[int, int]:
 
 
 class Legend:
-    """A key to the line styles, drawn once and pasted top right."""
+    """A key to the line styles (in two columns when there are more than three) and to the HUD's
+    columns, drawn once and pasted top right."""
 
     def __init__(self, robots: list[Painted], text: Text, thickness: int):
         samples = [("reference", "reference"), ("true trail", "truth"), ("reference now", "point")]
@@ -96,17 +97,17 @@ class Legend:
         self.text, self.thickness = text, thickness
         pad, line = text.line // 2, text.line
         swatch = 2 * line
-        width = swatch + pad * 3 + max(text.width(label) for label, _ in samples)
-        width = max(width, 2 * pad + max(text.width(k) for k in KEY))
-        rows = len(samples) + len(KEY)
+        per_column = 3
+        column = swatch + pad * 3 + max(text.width(label) for label, _ in samples)
+        columns = -(-len(samples) // per_column)
+        width = pad + columns * column
+        rows = min(per_column, len(samples))
         self.image = np.full((pad * 2 + line * rows, width, 3), PANEL, np.uint8)
-        cv2.rectangle(self.image, (0, 0), (width - 1, self.image.shape[0] - 1), (170, 170, 170), 1)
-        for row, (label, style) in enumerate(samples):
-            y = pad + row * line
-            self._sample(style, pad, y + line / 2, swatch)
-            text.draw(self.image, label, (2 * pad + swatch, y), INK)
-        for row, key in enumerate(KEY, start=len(samples)):
-            text.draw(self.image, key, (pad, pad + row * line), INK)
+        cv2.rectangle(self.image, (0, 0), (width - 1, self.image.shape[0] - 1), BORDER, 1)
+        for i, (label, style) in enumerate(samples):
+            x, y = pad + (i // per_column) * column, pad + (i % per_column) * line
+            self._sample(style, x, y + line / 2, swatch)
+            text.draw(self.image, label, (x + pad + swatch, y), INK)
 
     def _sample(self, style: str, x: float, y: float, length: float) -> None:
         image, thick = self.image, self.thickness
@@ -127,8 +128,8 @@ class Legend:
             for k in range(0, 5, 2):
                 line(dark, thick, x + k * step, x + (k + 1) * step)
         elif style == "point":
-            centre, r = _pt(x + length / 2, y), 1.5 * thick + 2
-            for colour, radius in ((REFERENCE_DARK, r + 2), (REFERENCE_LIGHT, r + 1), (grey, r)):
+            centre, r = _pt(x + length / 2, y), thick + 0.5
+            for colour, radius in ((REFERENCE_DARK, r + 2.5), (REFERENCE_LIGHT, r + 1.5), (grey, r)):
                 cv2.circle(image, centre, int(radius * (1 << SHIFT)), colour, cv2.FILLED, cv2.LINE_AA, SHIFT)
         elif style == "chevron":
             s = self.text.line * 0.35
@@ -142,12 +143,16 @@ class Legend:
             )
             cv2.ellipse(image, centre, axes, 0, 0, 360, dark, 1, cv2.LINE_AA, SHIFT)
 
-    def draw(self, frame: np.ndarray) -> None:
+    def top(self, width: int, hud_width: int) -> bool:
+        """Whether the legend goes top right (beside the HUD) in frames `width` px wide, else bottom right."""
+        return hud_width + self.image.shape[1] <= width
+
+    def draw(self, frame: np.ndarray, top: bool) -> None:
         h, w = self.image.shape[:2]
-        x0 = frame.shape[1] - w
+        x0, y0 = frame.shape[1] - w, 0 if top else frame.shape[0] - h
         if x0 < 0 or h > frame.shape[0]:
             return
-        frame[:h, x0:] = self.image
+        frame[y0 : y0 + h, x0:] = self.image
 
 
 def _pt(x: float, y: float) -> tuple[int, int]:

@@ -181,8 +181,8 @@ class Overlay:
         (pixel,), valid = camera.project(ground(position_at(robot.record, t, "x_ref", "y_ref")))
         if not valid[0]:
             return
-        centre, r = tuple(int(c) for c in fixed(pixel[None])[0]), 1.5 * self.thickness + 2
-        for colour, radius in ((REFERENCE_DARK, r + 2), (REFERENCE_LIGHT, r + 1), (robot.color, r)):
+        centre, r = tuple(int(c) for c in fixed(pixel[None])[0]), self.thickness + 0.5
+        for colour, radius in ((REFERENCE_DARK, r + 2.5), (REFERENCE_LIGHT, r + 1.5), (robot.color, r)):
             cv2.circle(frame, centre, int(radius * (1 << SHIFT)), colour, cv2.FILLED, cv2.LINE_AA, SHIFT)
 
     def _believed_pose(self, frame: np.ndarray, camera: Camera, robot: Painted, t: float) -> None:

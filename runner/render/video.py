@@ -21,7 +21,7 @@ import numpy as np
 
 from runner.errors import RunnerError
 from runner.render.camera import OBLIQUE, Camera, bounds, crop, fit, plan_view
-from runner.render.compose import Composer, panel_height
+from runner.render.compose import Composer, panel_bands
 from runner.render.ffmpeg import H264Writer, concat
 from runner.render.replay import ReplayScene
 from runner.results import write_atomically
@@ -185,13 +185,14 @@ def _camera_for(trace: Trace, config: VideoConfig) -> Callable[[float], Camera]:
         half = FOLLOW_SPAN / 2.0
         _, rig = fit(np.array([[-half, -half, 0.0], [half, half, ROBOT_HEIGHT]]), *OBLIQUE, width, height)
         return lambda t: rig.camera(np.append(position_at(robot, t), 0.0), width, height)
-    band = panel_height(trace, width, height)  # the HUD and legend sit above what is framed
+    top, bottom = panel_bands(trace, width, height)  # the HUD and legend sit beside what is framed
+    inner = height - top - bottom
     if config.camera == "top":
-        fitted = plan_view(_box(trace), width, height - band)
+        fitted = plan_view(_box(trace), width, inner)
     else:
-        target, rig = fit(_box(trace), *OBLIQUE, width, height - band, margin=MARGIN)
-        fitted = rig.camera(target, width, height - band)
-    camera = crop(fitted, 0, -band, width, height - band)
+        target, rig = fit(_box(trace), *OBLIQUE, width, inner, margin=MARGIN)
+        fitted = rig.camera(target, width, inner)
+    camera = crop(fitted, 0, -top, width, inner + bottom)
     return lambda t: camera
 
 
