@@ -17,6 +17,7 @@ import numpy as np
 
 from runner.core.geometry import Pose
 from runner.render.camera import Camera, crop
+from runner.render.draw import fill
 from runner.render.quiet import quiet
 from runner.sim.bullet import pybullet
 from runner.sim.world import World
@@ -29,6 +30,8 @@ PAD = 3
 #: Chassis shapes at least this bright (mean of RGB, 0..1) take the robot's colour; darker ones
 #: (tyres, the nose) keep theirs.
 TINTED_ABOVE = 0.3
+#: The contact shadow under each robot: its radius (share of the robot's), offset (m) and opacity.
+SHADOW_SIZE, SHADOW_OFFSET, SHADOW_OPACITY = 0.75, np.array([-0.02, 0.03, 0.0]), 0.12
 #: The light: direction towards it (world), and the ambient/diffuse/specular shares of the TinyRenderer.
 LIGHT = {
     "lightDirection": [0.4, -0.6, 1.0],
@@ -119,7 +122,16 @@ class ReplayScene:
         return _merged(boxes)
 
     def compose(self, frame: np.ndarray, camera: Camera) -> None:
-        """Render the robots through `camera` and blend them into `frame` (height, width, 3), in place."""
+        """Render the robots through `camera` and blend them into `frame` (height, width, 3), in place,
+        each over a soft contact shadow."""
+        for position, (radius, _) in zip(self._positions, self._extent, strict=True):
+            angle = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+            ring = np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], axis=1)
+            pixels, in_front = camera.project(
+                position * (1, 1, 0) + SHADOW_OFFSET + SHADOW_SIZE * radius * ring
+            )
+            if in_front.all():
+                fill(frame, pixels, (0, 0, 0), SHADOW_OPACITY)
         for x0, y0, x1, y1 in self.windows(camera):
             rgb, alpha = self._render(crop(camera, x0, y0, x1, y1, SUPERSAMPLE))
             size = (x1 - x0, y1 - y0)
