@@ -37,6 +37,8 @@ from runner.trace.record import RobotTrace, Trace
 EVENT_SHOWN = 1.5
 #: Reference paths closer than this (m, median) to another robot's count as shared.
 SHARED_PATH = 0.05
+#: Points of each reference path compared when looking for shared paths (at most).
+SAMPLES = 200
 #: Arrow length per unit of force (m/N) and of impulse (m/(N s)), and its bounds, m.
 ARROW_SCALE = {"force": 0.03, "push": 0.1}
 ARROW_LENGTH = (0.25, 0.8)
@@ -94,7 +96,7 @@ def _shared(references: list[np.ndarray]) -> list[list[int]]:
     same = np.eye(n, dtype=bool)
     for i in range(n):
         for j in range(i + 1, n):
-            a, b = references[i][::5], references[j][::5]
+            a, b = (r[:: max(1, len(r) // SAMPLES)] for r in (references[i], references[j]))
             gap = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
             same[i, j] = same[j, i] = bool(np.median(gap) < SHARED_PATH)
     return [list(np.flatnonzero(same[i])) for i in range(n)]

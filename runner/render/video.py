@@ -52,7 +52,8 @@ def render_video(
 
     `config.enabled` is the caller's switch: this renders regardless. `progress(done, total)` is called
     with frame counts as frames are encoded. Returns `path`, `frames`, `size` [w, h] px, `fps`,
-    `renderer` ("egl" or "tiny"), `jobs` (processes used), `segments` and `wall_time_s`.
+    `renderer` ("tiny": PyBullet's TinyRenderer draws the robots), `jobs` (processes used),
+    `segments` and `wall_time_s`.
 
     With more than one job the segments are rendered by processes started with multiprocessing's
     "spawn" method (no fork of a process holding OpenGL or PyBullet state), which re-imports the

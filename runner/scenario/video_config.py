@@ -21,11 +21,12 @@ class VideoConfig(BaseModel):
     fps: PositiveFloat = Field(30.0, le=240.0, description="frames per second of simulated time, 1/s")
     camera: Literal["overview", "follow", "top"] = Field(
         "overview",
-        description="overview: oblique, fits every path and trail; follow: oblique, tracks one robot; "
-        "top: straight down, fits every path and trail",
+        description="overview: oblique, fits every path and trail (the default, for reports); "
+        "follow: oblique, tracks one robot; "
+        "top: a plan view straight down, paper-like, fits every path and trail",
     )
     follow: str | None = Field(None, description="robot the follow camera tracks; default the first robot")
-    inset: bool = Field(False, description="strip chart of position error (m) and g against time")
+    inset: bool = Field(False, description="strip chart of position error (cm) and g (1/m^2) against time")
     jobs: int = Field(0, ge=0, description="render processes; 0 = one per idle core")
 
     @field_validator("size", mode="before")
