@@ -147,3 +147,14 @@ def test_colours_survive_encoding_and_decoding(tmp_path):
     for i, colour in enumerate(colours):
         decoded = frames[3 * i + 1, 24, 32].astype(int)
         assert np.abs(decoded - colour).max() <= 4, (colour, decoded)
+
+
+def test_verbose_flag_asks_every_process_for_the_libraries_output(monkeypatch, tmp_path, capsys):
+    from runner.cli import main
+    from runner.render.quiet import VERBOSE_ENV, verbose
+
+    monkeypatch.setenv(VERBOSE_ENV, "0")  # restored afterwards
+    assert not verbose()
+    main(["render", str(tmp_path), "--verbose"])  # an empty folder: it fails, but after the flag
+    assert os.environ[VERBOSE_ENV] == "1" and verbose()
+    assert "cannot render" in capsys.readouterr().err
