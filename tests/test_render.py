@@ -158,3 +158,21 @@ def test_verbose_flag_asks_every_process_for_the_libraries_output(monkeypatch, t
     main(["render", str(tmp_path), "--verbose"])  # an empty folder: it fails, but after the flag
     assert os.environ[VERBOSE_ENV] == "1" and verbose()
     assert "cannot render" in capsys.readouterr().err
+
+
+def test_a_tiny_covariance_ellipse_is_drawn_at_the_least_size():
+    from runner.render.camera import TOP_DOWN, Rig
+    from runner.render.overlay import Overlay
+    from runner.trace.record import COLUMNS, RobotTrace, Trace
+
+    trace = synthetic_trace(estimator=True)
+    data = trace.robots[0].data.copy()
+    for name, value in (("P_xx", 1e-10), ("P_xy", 0.0), ("P_yy", 1e-10)):
+        data[:, COLUMNS.index(name)] = value  # 95 % radius 0.02 mm: far below a pixel
+    trace = Trace(trace.scenario, (RobotTrace("robot", data),))
+    overlay = Overlay(trace, [], Text(10), thickness=2)
+    camera = Rig(*TOP_DOWN, 4.0).camera((0.0, 0.0, 0.0), 320, 240)
+    frame = np.zeros((240, 320, 3), np.uint8)
+    overlay._ellipse(frame, camera, overlay.robots[0], 1.0)
+    left, top, right, bottom = _bbox(frame.any(axis=2))
+    assert right - left >= 2 * 3 * 2 - 1 and bottom - top >= 2 * 3 * 2 - 1  # 3 line widths a semi-axis

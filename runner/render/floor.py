@@ -48,7 +48,7 @@ class Floor:
         frame = np.empty((camera.height, camera.width, 3), np.uint8)
         frame[:] = FLOOR[self.style]
         for a, b in self._grid:
-            polyline(frame, camera, _segment(a, b), GRID[self.style], 1)
+            polyline(frame, camera, ground([a, b]), GRID[self.style], 1)
         for zone in self.zones:
             self._zone(frame, camera, zone)
         self._scale_bar(frame, camera)
@@ -86,10 +86,6 @@ class Floor:
                      max(1, self.thickness // 2), cv2.LINE_AA, SHIFT)  # fmt: skip
         label = f"{metres:g} m"
         self.text.draw(frame, label, (p1[0] + 6, p1[1] - self.text.line * 0.6), INK)
-
-
-def _segment(a, b, pieces: int = 1) -> np.ndarray:
-    return ground(np.linspace(a, b, pieces + 1))
 
 
 def _outline(zone: Zone, points: int = 64) -> np.ndarray:

@@ -170,11 +170,13 @@ class Overlay:
         if not valid.all():
             return
         smallest = 3.0 * self.thickness  # px: the least semi-axis drawn
-        radius = np.linalg.norm(pixels - middle, axis=1).min()
-        if radius < smallest:
-            pixels = middle + (pixels - middle) * (smallest / max(radius, 1e-6))
-            if np.linalg.norm(pixels - middle, axis=1).max() > 40 * smallest:  # a sliver: draw a disc
-                pixels = middle + smallest * np.stack([np.cos(a := np.linspace(0, 6.283, 32)), np.sin(a)], 1)
+        radius = np.linalg.norm(pixels - middle, axis=1)
+        if radius.min() < smallest:  # grow it to the least size; a sliver becomes a disc
+            grown = (pixels - middle) * (smallest / max(radius.min(), 1e-6))
+            if np.linalg.norm(grown, axis=1).max() > 40 * smallest:
+                angle = np.linspace(0.0, 2.0 * np.pi, 32, endpoint=False)
+                grown = smallest * np.stack([np.cos(angle), np.sin(angle)], axis=1)
+            pixels = middle + grown
         fill(frame, pixels, robot.color, 0.18)
         cv2.polylines(frame, [fixed(pixels)], True, robot.dark, 1, cv2.LINE_AA, SHIFT)
 
