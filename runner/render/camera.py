@@ -172,15 +172,36 @@ def plan_view(box: np.ndarray, width: int, height: int, margin: float = 0.06) ->
     return Camera(view, projection, width, height)
 
 
-def crop(camera: Camera, x0: int, y0: int, x1: int, y1: int, scale: int = 1) -> Camera:
-    """The camera that renders only columns x0..x1-1 and rows y0..y1-1 of `camera`'s image, at `scale`
-    times the resolution: an off-axis window of the same view."""
+def window(camera: Camera, x0: float, y0: float, x1: float, y1: float, width: int, height: int) -> Camera:
+    """The camera whose width x height image shows exactly the rectangle from pixel edge (x0, y0) to
+    (x1, y1) of `camera`'s image (edges: pixel (u, v) spans u..u+1, v..v+1): an off-axis view."""
     left, right = 2.0 * x0 / camera.width - 1.0, 2.0 * x1 / camera.width - 1.0
     top, bottom = 1.0 - 2.0 * y0 / camera.height, 1.0 - 2.0 * y1 / camera.height
-    window = np.eye(4)
-    window[0, 0], window[0, 3] = 2.0 / (right - left), -(right + left) / (right - left)
-    window[1, 1], window[1, 3] = 2.0 / (top - bottom), -(top + bottom) / (top - bottom)
-    return Camera(camera.view, window @ camera.projection, (x1 - x0) * scale, (y1 - y0) * scale)
+    shift = np.eye(4)
+    shift[0, 0], shift[0, 3] = 2.0 / (right - left), -(right + left) / (right - left)
+    shift[1, 1], shift[1, 3] = 2.0 / (top - bottom), -(top + bottom) / (top - bottom)
+    return Camera(camera.view, shift @ camera.projection, width, height)
+
+
+def crop(camera: Camera, x0: int, y0: int, x1: int, y1: int, scale: int = 1) -> Camera:
+    """The camera that renders only columns x0..x1-1 and rows y0..y1-1 of `camera`'s image, at `scale`
+    times the resolution."""
+    return window(camera, x0, y0, x1, y1, (x1 - x0) * scale, (y1 - y0) * scale)
+
+
+def zoom(camera: Camera, points, margin: float) -> Camera:
+    """`camera` panned and zoomed in its image plane (same eye, same direction) so that the world
+    points (N, 3) in front of it fill its image with `margin` (fraction of the half-image) to spare."""
+    pixels, in_front = camera.project(points)
+    if not in_front.any():
+        return camera
+    lo, hi = pixels[in_front].min(axis=0) + 0.5, pixels[in_front].max(axis=0) + 0.5  # edge coordinates
+    centre, half = (lo + hi) / 2.0, np.maximum((hi - lo) / 2.0, 1.0) / (1.0 - margin)
+    half = np.maximum(
+        half, half[::-1] * np.array([camera.width / camera.height, camera.height / camera.width])
+    )
+    (x0, y0), (x1, y1) = centre - half, centre + half
+    return window(camera, x0, y0, x1, y1, camera.width, camera.height)
 
 
 def ground_point(camera: Camera, u: float, v: float) -> np.ndarray | None:

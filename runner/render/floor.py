@@ -56,13 +56,13 @@ class Floor:
 
     def _zone(self, frame: np.ndarray, camera: Camera, zone: Zone) -> None:
         color = ZONE_COLORS.get(zone.kind, TRIGGER_COLOR)
-        outline = ground(_outline(zone))
-        pixels, valid = camera.project(outline)
+        boundary = ground(outline(zone))
+        pixels, valid = camera.project(boundary)
         if not valid.all():
             return
         fill(frame, pixels, color, 0.22 if zone.kind == "friction_patch" else 0.12)
         dash = None if zone.kind == "friction_patch" else (8.0 * self.thickness, 5.0 * self.thickness)
-        polyline(frame, camera, outline, color, self.thickness, dash, closed=True)
+        polyline(frame, camera, boundary, color, self.thickness, dash, closed=True)
         top = pixels[np.argmin(pixels[:, 1])]
         x = min(max(2, pixels[:, 0].mean() - self.text.width(zone.label) / 2), frame.shape[1] - 2)
         self.text.draw(frame, zone.label, (x, top[1] - self.text.line), INK, (255, 255, 255))
@@ -88,7 +88,7 @@ class Floor:
         self.text.draw(frame, label, (p1[0] + 6, p1[1] - self.text.line * 0.6), INK)
 
 
-def _outline(zone: Zone, points: int = 64) -> np.ndarray:
+def outline(zone: Zone, points: int = 64) -> np.ndarray:
     """The zone's boundary (N, 2), m."""
     cx, cy = zone.center
     if zone.radius is not None:

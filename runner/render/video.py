@@ -20,9 +20,11 @@ from pathlib import Path
 import numpy as np
 
 from runner.errors import RunnerError
-from runner.render.camera import OBLIQUE, Camera, bounds, crop, fit, plan_view
+from runner.render.camera import OBLIQUE, Camera, bounds, crop, fit, plan_view, zoom
 from runner.render.compose import Composer, panel_bands
+from runner.render.disturb import zones
 from runner.render.ffmpeg import H264Writer, concat
+from runner.render.floor import outline
 from runner.render.replay import ReplayScene
 from runner.results import write_atomically
 from runner.scenario.video_config import VideoConfig
@@ -159,8 +161,10 @@ def _followed(trace: Trace, name: str | None) -> RobotTrace:
 
 
 def _extent(trace: Trace) -> np.ndarray:
-    """Every reference path, trail and event point of the run on the ground, (N, 3) in m."""
+    """Every reference path, trail, event point and zone outline of the run on the ground, (N, 3) in m."""
     points = [(e["x"], e["y"]) for e in trace.events if e.get("x") is not None and e.get("y") is not None]
+    for zone in zones(trace):
+        points += [tuple(p) for p in outline(zone)]
     planar = [np.array(points, dtype=float).reshape(-1, 2)]
     for robot, spec in zip(trace.robots, robot_specs(trace), strict=True):
         columns = [("x_ref", "y_ref"), ("x", "y")] + ([("x_est", "y_est")] if has_estimator(spec) else [])
@@ -192,7 +196,10 @@ def _camera_for(trace: Trace, config: VideoConfig) -> Callable[[float], Camera]:
         fitted = plan_view(_box(trace), width, inner)
     else:
         target, rig = fit(_box(trace), *OBLIQUE, width, inner, margin=MARGIN)
-        fitted = rig.camera(target, width, inner)
+        content = _extent(trace)
+        content = content[:: max(1, len(content) // 4000)]
+        content = np.concatenate([content, content + (0.0, 0.0, ROBOT_HEIGHT)])
+        fitted = zoom(rig.camera(target, width, inner), content, MARGIN)
     camera = crop(fitted, 0, -top, width, inner + bottom)
     return lambda t: camera
 
