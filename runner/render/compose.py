@@ -31,7 +31,7 @@ def cap_height(height: int) -> float:
 
 
 #: The most of a frame's height the HUD and legend band may take from what the camera frames.
-BAND_LIMIT = 0.3
+BAND_LIMIT = 0.5
 
 
 def panel_bands(trace: Trace, width: int, height: int) -> tuple[int, int]:
