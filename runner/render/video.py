@@ -8,6 +8,7 @@ same whether one process renders the segments in turn or `jobs` processes share 
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 import os
 import queue
@@ -20,21 +21,15 @@ import numpy as np
 
 from runner.errors import RunnerError
 from runner.lifetime import die_with
-from runner.render.camera import OBLIQUE, TOP_DOWN, Camera, bounds, fit
+from runner.render.camera import OBLIQUE, Camera, bounds, crop, fit, plan_view, zoom
+from runner.render.compose import Composer, panel_bands
+from runner.render.disturb import zones
 from runner.render.ffmpeg import H264Writer, concat
-from runner.render.overlay import Overlay
+from runner.render.floor import outline
 from runner.render.replay import ReplayScene
 from runner.results import write_atomically
 from runner.scenario.video_config import VideoConfig
-from runner.trace.derived import (
-    frame_count,
-    has_estimator,
-    interpolate,
-    optional_column,
-    pose_at,
-    position_at,
-    robot_specs,
-)
+from runner.trace.derived import frame_count, has_estimator, position_at, robot_specs
 from runner.trace.record import RobotTrace, Trace
 
 #: Length of the independently encoded pieces of every video, s of video.
@@ -43,8 +38,8 @@ SEGMENT_SECONDS = 2.0
 FOLLOW_SPAN = 2.0
 #: Height the overview and top cameras keep in view above the ground (the robots), m.
 ROBOT_HEIGHT = 0.15
-#: Columns of the true wheel angles (left, right), rad, which turn the wheels in the video when recorded.
-WHEEL_COLUMNS = ("phi_l", "phi_r")
+#: Spare room around what the overview frames, fraction of the half-image on each side.
+MARGIN = 0.04
 
 Progress = Callable[[int, int], None]
 
@@ -60,7 +55,8 @@ def render_video(
 
     `config.enabled` is the caller's switch: this renders regardless. `progress(done, total)` is called
     with frame counts as frames are encoded. Returns `path`, `frames`, `size` [w, h] px, `fps`,
-    `renderer` ("egl" or "tiny"), `jobs` (processes used), `segments` and `wall_time_s`.
+    `renderer` ("tiny": PyBullet's TinyRenderer draws the robots), `jobs` (processes used),
+    `segments` and `wall_time_s`.
 
     With more than one job the segments are rendered by processes started with multiprocessing's
     "spawn" method (no fork of a process holding OpenGL or PyBullet state), which re-imports the
@@ -94,17 +90,43 @@ def render_video(
     }
 
 
+def render_name(trace: Trace, config: VideoConfig) -> str:
+    """The file a re-render writes by default: the run's name, camera, followed robot and size, e.g.
+    `push.top.1280x720.mp4` (never the run's own `push.mp4`)."""
+    camera = config.camera + (f"-{_followed(trace, config.follow).name}" if config.camera == "follow" else "")
+    return f"{trace.scenario['name']}.{camera}.{config.size[0]}x{config.size[1]}.mp4"
+
+
 def render_results_dir(
-    results_dir: str | Path, config: VideoConfig, *, progress: Progress | None = None
+    results_dir: str | Path,
+    config: VideoConfig,
+    *,
+    output: str | None = None,
+    progress: Progress | None = None,
 ) -> Path:
-    """Re-render `results_dir/<name>.mp4` from `results_dir/trace.npz`, not simulating; returns its path."""
+    """Render a new video of `results_dir` from its trace.npz, not simulating; returns its path.
+
+    It is written as `output` (a file name inside the folder) or as `render_name(...)`, and listed
+    with its settings under "renders" in the folder's run.json (when there is one).
+    """
     results_dir = Path(results_dir)
     source = results_dir / "trace.npz"
     if not source.is_file():
         raise VideoError(f"{source}: no such file (a results folder holds the trace.npz of a run)")
     trace = Trace.load_npz(source)
-    out_path = results_dir / f"{trace.scenario['name']}.mp4"
-    render_video(trace, out_path, config=config, progress=progress)
+    name = output or render_name(trace, config)
+    if Path(name).name != name or not name.endswith(".mp4"):
+        raise VideoError(f"--output must be a file name ending in .mp4, without folders (got {name!r})")
+    out_path = results_dir / name
+    info = render_video(trace, out_path, config=config, progress=progress)
+    run_json = results_dir / "run.json"
+    if run_json.is_file():
+        record = json.loads(run_json.read_text(encoding="utf-8"))
+        settings = config.model_dump(mode="json", exclude={"enabled", "jobs"})
+        entry = {**settings, **info, "path": name}
+        record["renders"] = [r for r in record.get("renders", []) if r.get("path") != name] + [entry]
+        text = json.dumps(record, indent=2) + "\n"
+        write_atomically(run_json, lambda path: path.write_text(text, encoding="utf-8"))
     return out_path
 
 
@@ -140,14 +162,23 @@ def _followed(trace: Trace, name: str | None) -> RobotTrace:
 
 
 def _extent(trace: Trace) -> np.ndarray:
-    """Every reference path, trail and event point of the run on the ground, (N, 3) in m."""
+    """Every reference path, trail, event point and zone outline of the run on the ground, (N, 3) in m."""
     points = [(e["x"], e["y"]) for e in trace.events if e.get("x") is not None and e.get("y") is not None]
+    for zone in zones(trace):
+        points += [tuple(p) for p in outline(zone)]
     planar = [np.array(points, dtype=float).reshape(-1, 2)]
     for robot, spec in zip(trace.robots, robot_specs(trace), strict=True):
         columns = [("x_ref", "y_ref"), ("x", "y")] + ([("x_est", "y_est")] if has_estimator(spec) else [])
         planar += [np.stack([robot[x], robot[y]], axis=1) for x, y in columns]
     xy = np.concatenate(planar)
     return np.column_stack([xy, np.zeros(len(xy))])
+
+
+def _box(trace: Trace) -> np.ndarray:
+    """What the overview and top cameras must show: every path, trail and event, (2, 3) in m."""
+    box = bounds(_extent(trace), pad=0.25, min_size=1.0)
+    box[1, 2] = ROBOT_HEIGHT
+    return box
 
 
 def _camera_for(trace: Trace, config: VideoConfig) -> Callable[[float], Camera]:
@@ -160,11 +191,17 @@ def _camera_for(trace: Trace, config: VideoConfig) -> Callable[[float], Camera]:
         half = FOLLOW_SPAN / 2.0
         _, rig = fit(np.array([[-half, -half, 0.0], [half, half, ROBOT_HEIGHT]]), *OBLIQUE, width, height)
         return lambda t: rig.camera(np.append(position_at(robot, t), 0.0), width, height)
-    direction, up = TOP_DOWN if config.camera == "top" else OBLIQUE
-    box = bounds(_extent(trace), pad=0.25, min_size=1.0)
-    box[1, 2] = ROBOT_HEIGHT
-    target, rig = fit(box, direction, up, width, height)
-    camera = rig.camera(target, width, height)
+    top, bottom = panel_bands(trace, width, height)  # the HUD and legend sit beside what is framed
+    inner = height - top - bottom
+    if config.camera == "top":
+        fitted = plan_view(_box(trace), width, inner)
+    else:
+        target, rig = fit(_box(trace), *OBLIQUE, width, inner, margin=MARGIN)
+        content = _extent(trace)
+        content = content[:: max(1, len(content) // 4000)]
+        content = np.concatenate([content, content + (0.0, 0.0, ROBOT_HEIGHT)])
+        fitted = zoom(rig.camera(target, width, inner), content, MARGIN)
+    camera = crop(fitted, 0, -top, width, inner + bottom)
     return lambda t: camera
 
 
@@ -177,27 +214,18 @@ def _render_segments(
     """
     width, height = config.size
     camera_at = _camera_for(trace, config)
-    overlay = Overlay(trace, width, height, config.inset)
-    spinning = [_records_wheels(robot) for robot in trace.robots]
     finishing: H264Writer | None = None
     with ReplayScene(trace.scenario) as scene:
+        composer = Composer(
+            trace, scene, width, height, _box(trace), inset=config.inset, plan=config.camera == "top"
+        )
         try:
             for frames, path in segments:
                 writer = H264Writer(path, width, height, config.fps, faststart=False)
                 try:
                     for index in frames:
                         t = index / config.fps
-                        scene.place(
-                            [pose_at(robot, t) for robot in trace.robots],
-                            [
-                                interpolate(robot, t, WHEEL_COLUMNS) if spins else None
-                                for robot, spins in zip(trace.robots, spinning, strict=True)
-                            ],
-                        )
-                        camera = camera_at(t)
-                        image = scene.photograph(camera)
-                        overlay.draw(image, camera, t)
-                        writer.write(image)
+                        writer.write(composer.frame(camera_at(t), t))
                         frame_done()
                 except BaseException:
                     writer.kill()
@@ -213,12 +241,6 @@ def _render_segments(
         if finishing is not None:
             finishing.wait()
         return scene.renderer
-
-
-def _records_wheels(robot: RobotTrace) -> bool:
-    """Whether the Trace holds the robot's true wheel angles at every tick."""
-    columns = [optional_column(robot, name) for name in WHEEL_COLUMNS]
-    return all(c is not None and np.isfinite(c).all() for c in columns)
 
 
 def _worker(
