@@ -61,7 +61,7 @@ def test_a_moved_results_folder_renders_and_names_no_machine_path(tmp_path, monk
     source.rename(tmp_path / "gone")
     runner_cli(monkeypatch, "render", moved, "--video-size", "64x48", "--fps", "2")
 
-    assert (moved / "port.mp4").stat().st_size > 0
+    assert (moved / "port.overview.64x48.mp4").stat().st_size > 0  # a new file: render never overwrites
     assert (moved / "robots" / "diffbot.urdf").read_bytes() == BUNDLED_URDF.read_bytes()
     assert (moved / "robots" / "diffbot-2.urdf").read_text(encoding="utf-8") == user_urdf
     resolved = yaml.safe_load((moved / "scenario.resolved.yaml").read_text(encoding="utf-8"))
@@ -73,7 +73,7 @@ def test_a_moved_results_folder_renders_and_names_no_machine_path(tmp_path, monk
 
     files = list(stored_bytes(moved))
     names = {Path(name).name for name, _ in files}
-    assert {"metrics.json", "run.json", "timeseries.csv", "trajectory.png", "port.mp4"} <= names
+    assert {"metrics.json", "run.json", "timeseries.csv", "trajectory.png", "port.overview.64x48.mp4"} <= names
     for machine_path in {str(tmp_path), str(tmp_path.resolve()), str(REPO), str(REPO.resolve())}:
         leaks = [name for name, content in files if machine_path.encode() in content]
         assert leaks == [], f"{machine_path} appears in {leaks}"
