@@ -48,8 +48,7 @@ def test_name_defaults_to_the_file_stem(write_yaml):
         (("radius: 1.0", "raduis: 1.0"), "s.yaml:7:3: path.raduis: unknown key; did you mean 'radius'?"),
         (
             ("mu: 0.3", "mu: fast"),
-            "s.yaml:10:3: controller.mu: input should be a valid number, "
-            "unable to parse string as a number (got 'fast')",
+            "s.yaml:10:3: controller.mu: must be a number, not a string (got 'fast')",
         ),
         (
             ("type: circle", "type: spiral"),

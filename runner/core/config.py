@@ -2,13 +2,68 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, ValidationInfo
+from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, model_validator
+
+from runner.core.validation import number_problems, partial_model_problems
 
 
 class Strict(BaseModel):
-    """Unknown keys are errors; validated instances are frozen."""
+    """Unknown keys are errors; numbers are finite and typed; validated instances are frozen.
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    NaN and infinities are refused in every float (no key documents an exception); booleans and
+    strings are not numbers. When some fields are invalid, the cross-field checks (the models'
+    after-validators) still run on the valid ones, so every problem is reported at once.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _every_problem(cls, data, handler, info: ValidationInfo):
+        typed = _typed_number_errors(cls, data) if isinstance(data, dict) else []
+        try:
+            model = handler(data)
+            errors = []
+        except ValidationError as exc:
+            typed_locs = [t["loc"] for t in typed]
+            errors = [e for e in exc.errors() if not any(e["loc"][: len(t)] == t for t in typed_locs)]
+        if not typed and not errors:
+            return model
+        errors = typed + errors
+        extra = partial_model_problems(cls, data, errors, info.context) if isinstance(data, dict) else []
+        details = [_details(e) for e in errors] + [_value_error((), data, message) for message in extra]
+        raise ValidationError.from_exception_data(cls.__name__, details) from None
+
+
+def _typed_number_errors(cls, data: dict) -> list[dict]:
+    """Booleans and strings given for numbers, as pydantic-style errors (see validation.number_problems)."""
+    errors = []
+    for name, field in cls.model_fields.items():
+        key = field.alias or name
+        if key in data:
+            found = number_problems(field.annotation, data[key], (key,), _has_own_parser(cls, name))
+            errors += [_value_error(loc, data[key], message) for loc, message in found]
+    return errors
+
+
+def _value_error(loc: tuple, value, message: str) -> dict:
+    return {"type": "value_error", "loc": loc, "input": value, "ctx": {"error": ValueError(message)}}
+
+
+def _details(error: dict) -> dict:
+    """A pydantic error as it reported it, in the form it can be raised again."""
+    out = {"type": error["type"], "loc": error["loc"], "input": error.get("input")}
+    if error.get("ctx"):
+        out["ctx"] = error["ctx"]
+    return out
+
+
+def _has_own_parser(cls, name: str) -> bool:
+    """Whether `cls` declares a before-validator of its own for field `name` (it parses strings)."""
+    return any(
+        d.info.mode == "before" and name in d.info.fields and "*" not in d.info.fields
+        for d in cls.__pydantic_decorators__.field_validators.values()
+    )
 
 
 class Registry(dict):
