@@ -19,6 +19,7 @@ import glob
 import json
 import os
 import sys
+from dataclasses import fields
 from pathlib import Path
 
 import yaml
@@ -27,6 +28,7 @@ from runner.analysis.baselines import compare, write_baseline
 from runner.errors import ScenarioError
 from runner.progress import bar
 from runner.scenario.schema import json_schema, load_scenarios
+from runner.scenario.yamlsource import ReadLimits
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
 COMMANDS = ("run", "bless", "check", "render", "lint", "schema")
@@ -69,6 +71,12 @@ def _parser() -> argparse.ArgumentParser:
     lint = commands.add_parser("lint", help="validate scenario files without running them")
     lint.add_argument("paths", nargs="+", metavar="PATH")
     lint.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    for cmd in commands.choices.values():
+        if cmd is not render and "paths" in {a.dest for a in cmd._actions}:
+            cmd.add_argument(
+                "--limit", dest="limits", action="append", default=[], type=_read_limit, metavar="NAME=N",
+                help=f"raise a limit on reading files ({', '.join(f.name for f in fields(ReadLimits))})",
+            )  # fmt: skip
     commands.add_parser("schema", help="print the JSON Schema of scenario files")
     return parser
 
@@ -77,9 +85,25 @@ def _video_options(cmd: argparse.ArgumentParser, switch: bool = True) -> None:
     if switch:
         cmd.add_argument("--no-video", action="store_true", help="write no video")
         cmd.add_argument("--no-figures", action="store_true", help="write no figures")
-    cmd.add_argument("--video-size", metavar="WxH", help="video frame size, e.g. 1280x720")
+    cmd.add_argument("--video-size", metavar="WxH", type=_video_size, help="video frame size, e.g. 1280x720")
     cmd.add_argument("--fps", type=float, help="video frames per second of simulated time")
     cmd.add_argument("--camera", choices=("overview", "follow", "top"), help="video camera")
+
+
+def _read_limit(text: str) -> tuple[str, int]:
+    name, _, value = text.partition("=")
+    names = [f.name for f in fields(ReadLimits)]
+    if name not in names or not value.isdigit() or int(value) < 1:
+        raise argparse.ArgumentTypeError(f"expected NAME=N with N >= 1 and NAME one of {', '.join(names)}")
+    return name, int(value)
+
+
+def _video_size(text: str) -> list[int]:
+    """`--video-size WxH` in decimal (YAML would read 0x20 as hex)."""
+    width, sep, height = text.lower().partition("x")
+    if not (sep and width.isdigit() and height.isdigit()):
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in decimal, e.g. 1280x720 (got {text!r})")
+    return [int(width), int(height)]
 
 
 def _video_flags(args) -> dict:
@@ -132,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     scenarios, status = [], EXIT_OK
     for path in scenario_files(args.paths):
         try:
-            variants = load_scenarios(path, overrides)
+            variants = load_scenarios(path, overrides, ReadLimits(**dict(args.limits)))
         except ScenarioError as exc:
             print(exc, file=sys.stderr)
             status = EXIT_INVALID

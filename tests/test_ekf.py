@@ -592,7 +592,7 @@ def test_config_is_strict_and_overrides_replace_the_sensor_noise():
     noise = noise_of(Robot())
     resolved = resolve_noise(EkfConfig(fix_std=0.5, gyro_bias_rw=0.0), noise)
     assert resolved == replace(noise, fix_std=0.5, gyro_bias_rw=0.0)
-    ekf = EkfEstimator(EkfConfig(fix_std=0.5, initial_position_std=0.0), noise, Pose(0, 0, 0), RADIUS, TRACK)
+    ekf = EkfEstimator(EkfConfig(fix_std=0.5, initial_position_std=1e-9), noise, Pose(0, 0, 0), RADIUS, TRACK)
     ekf.predict(TS, 0.0, 0.0)
     assert ekf.update_fix(TS, TS, 0.5, 0.0).nis == pytest.approx(1.0, rel=1e-3)  # (0.5 / 0.5)^2
     assert encoder_quantisation_std(0.05, 1024) == pytest.approx(2 * math.pi * 0.05 / 1024 / math.sqrt(6))

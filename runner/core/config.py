@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from pydantic import BaseModel, ConfigDict, ValidationError, ValidationInfo, model_validator
 
 from runner.core.validation import number_problems, partial_model_problems
@@ -96,6 +98,8 @@ def check_whole_physics_steps(period: float, info: ValidationInfo, what: str) ->
     if not isinstance(hz, (int, float)) or isinstance(hz, bool) or hz <= 0:
         return
     steps = period * hz
+    if not math.isfinite(steps):
+        raise ValueError(f"{what} of {period:g} s is too long")
     if abs(steps - round(steps)) > 1e-6 * max(1.0, steps) or round(steps) < 1:
         raise ValueError(
             f"{what} must be a whole number of physics steps of 1/{hz:g} s "

@@ -30,7 +30,7 @@ class ControllerConfig(Strict):
         "difference",
         description="dJ/dt of eq 22: (J(k) - J(k-1)) / Ts, or eq 22 with the commanded velocity",
     )
-    Ts: PositiveFloat = Field(0.1, description="control period, s")
+    Ts: PositiveFloat = Field(0.1, validate_default=True, description="control period, s")
 
     @field_validator("Ts")
     @classmethod

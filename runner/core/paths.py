@@ -12,11 +12,13 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import Field, PositiveFloat, PrivateAttr, model_validator
+from pydantic import Field, PositiveFloat, PrivateAttr, ValidationInfo, model_validator
 
 from runner.core.config import Registry, Strict
 from runner.core.geometry import wrap_angle
 
+_MAX_POINTS = 10_000  # the default of the scenario's limits.waypoints
+_MAX_FILE_BYTES = 1_000_000  # the default of --limit file_bytes
 _MIN_SPEED_SQ = 1e-12  # (m/s)^2: below this eq 5 is undefined and w_r is taken as 0
 
 
@@ -111,6 +113,10 @@ class PathBase(Strict):
         """(x, y, dx, dy, ddx, ddy) at time t (s) in the path frame: m, m/s, m/s^2."""
         raise NotImplementedError
 
+    def resting_direction(self, tau: float) -> tuple[float, float]:
+        """The direction the reference faces where the path itself stands still (its speed is 0)."""
+        return 0.0, 0.0
+
     def start_speed(self) -> float:
         """The path's own speed at its start, m/s (what a ramp accelerates to)."""
         _, _, dx, dy, _, _ = self.local(0.0)
@@ -120,6 +126,7 @@ class PathBase(Strict):
         """The reference at time t (s) in the world frame, timed by `profile`."""
         tau, rate, rate_dot = profile.warp(t, self.start_speed())
         x, y, tx, ty, ax, ay = self.local(tau)
+        fx, fy = (tx, ty) if tx or ty else self.resting_direction(tau)
         dx, dy = tx * rate, ty * rate  # chain rule through the time warp
         ddx, ddy = ax * rate * rate + tx * rate_dot, ay * rate * rate + ty * rate_dot
         c, s = math.cos(self.heading), math.sin(self.heading)
@@ -132,7 +139,7 @@ class PathBase(Strict):
             c * ddx - s * ddy,
             s * ddx + c * ddy,
             self.reverse,
-            (c * tx - s * ty, s * tx + c * ty),
+            (c * fx - s * fy, s * fx + c * fy),
         )
 
 
@@ -161,6 +168,8 @@ class Circle(PathBase):
         else:
             object.__setattr__(self, "speed", self.speed or 0.3)
         object.__setattr__(self, "period", lap / self.speed)
+        if not all(math.isfinite(v) and v > 0 for v in (lap, self.speed, self.period)):
+            raise ValueError("radius, speed and period must give a finite, non-zero lap")
         return self
 
     def local(self, t):
@@ -232,8 +241,10 @@ class Waypoints(PathBase):
     """A C2 cubic spline through points, travelled at constant speed along its arc length.
 
     Points come inline (`points`) or from a CSV file of x, y rows (`file`, relative to the scenario;
-    a header line and `#` comments are allowed). `closed: true` makes a periodic loop. Past the last
-    point of an open path the reference stands still there.
+    a header line before the first row and `#` comments are allowed). `closed: true` makes a periodic
+    loop. Past the last point of an open path the reference stands still there, facing along the
+    path's end tangent. At most `limits.waypoints` points (default 10,000), a file of at most
+    `--limit file_bytes` (default 1 MB).
     """
 
     type: Literal["waypoints"] = "waypoints"
@@ -246,12 +257,23 @@ class Waypoints(PathBase):
     _length: float = PrivateAttr()
 
     @model_validator(mode="after")
-    def _build_spline(self) -> Waypoints:
+    def _build_spline(self, info: ValidationInfo) -> Waypoints:
         from scipy.interpolate import CubicSpline  # scipy loads in ~0.5 s: only for waypoint paths
 
         if (self.points is None) == (self.file is None):
             raise ValueError("give points or file")
-        points = np.array(self.points if self.points is not None else _read_points(self.file), dtype=float)
+        context = info.context or {}
+        most = context.get("waypoints", _MAX_POINTS)
+        given = (
+            self.points
+            if self.points is not None
+            else _read_points(self.file, context.get("file_bytes"), most)
+        )
+        if len(given) > most:
+            raise ValueError(
+                f"{len(given)} points exceed the limit of {most} (raise it with limits: {{waypoints: N}})"
+            )
+        points = np.array(given, dtype=float)
         if points.ndim != 2 or points.shape[1] != 2 or len(points) < (3 if self.closed else 2):
             raise ValueError(f"needs at least {3 if self.closed else 2} [x, y] points")
         if self.closed and np.allclose(points[0], points[-1]):
@@ -276,13 +298,17 @@ class Waypoints(PathBase):
         self._length = float(arc[-1])
         return self
 
+    def resting_direction(self, tau: float) -> tuple[float, float]:
+        """Past the end of an open path: its end tangent, so the heading holds instead of snapping to 0."""
+        tx, ty = self._spline(self._length, 1).tolist()
+        return tx, ty
+
     def local(self, t):
         s = self.speed * t
         if self.closed:
             s %= self._length
         elif s >= self._length:
             x, y = self._spline(self._length).tolist()
-            tx, ty = self._spline(self._length, 1).tolist()
             return x, y, 0.0, 0.0, 0.0, 0.0
         (x, y), (dx, dy), (ddx, ddy) = (
             self._spline(s).tolist(),
@@ -293,13 +319,26 @@ class Waypoints(PathBase):
         return x, y, v * dx, v * dy, v * v * ddx, v * v * ddy
 
 
-def _read_points(file: str) -> list[tuple[float, float]]:
+def _read_points(file: str, max_bytes: int | None, most: int) -> list[tuple[float, float]]:
+    """The x, y rows of a CSV file (at most `max_bytes` are read, `most` + 1 rows kept).
+
+    Errors name the line but never quote it: the file may not be a CSV at all.
+    """
     try:
-        with open(file, encoding="utf-8") as text:
-            lines = text.read().splitlines()
-    except OSError as exc:
-        raise ValueError(f"cannot read {file!r} ({exc.strerror})") from None
-    points = []
+        with open(file, "rb") as stream:
+            data = stream.read((max_bytes or _MAX_FILE_BYTES) + 1)
+    except (OSError, ValueError) as exc:
+        raise ValueError(
+            f"cannot read {file!r} ({getattr(exc, 'strerror', None) or 'bad file name'})"
+        ) from None
+    if len(data) > (max_bytes or _MAX_FILE_BYTES):
+        raise ValueError(f"{file} is larger than the limit of {max_bytes or _MAX_FILE_BYTES} bytes "
+                         f"(raise it with --limit file_bytes=N)")  # fmt: skip
+    try:
+        lines = data.decode("utf-8").splitlines()
+    except UnicodeDecodeError:
+        raise ValueError(f"{file}: not UTF-8 text") from None
+    points, header_allowed = [], True
     for number, line in enumerate(lines, 1):
         text = line.split("#", 1)[0].strip()
         if not text:
@@ -307,9 +346,15 @@ def _read_points(file: str) -> list[tuple[float, float]]:
         fields = [f.strip() for f in text.split(",")]
         try:
             x, y = (float(f) for f in fields[:2])
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise ValueError
         except ValueError:
-            if not points and number == 1:
-                continue  # a header line
-            raise ValueError(f"{file}:{number}: expected 'x, y' numbers, got {line!r}") from None
+            if header_allowed:
+                header_allowed = False
+                continue  # a header: the first line that is not blank or a comment
+            raise ValueError(f"{file}:{number}: expected two finite numbers 'x, y'") from None
+        header_allowed = False
         points.append((x, y))
+        if len(points) > most:
+            break
     return points

@@ -61,7 +61,7 @@ class GyroConfig(Sampled):
 class FixConfig(Sampled):
     """Absolute position fixes (an overhead camera or beacons) of the axle midpoint."""
 
-    rate: PositiveFloat = Field(1.0, description="fixes per second, Hz")
+    rate: PositiveFloat = Field(1.0, validate_default=True, description="fixes per second, Hz")
     noise: float = Field(0.02, ge=0.0, description="white noise on x and y, std dev in m")
     latency: float = Field(0.0, ge=0.0, description="delay from measurement to delivery, s")
     dropout_prob: float = Field(0.0, ge=0.0, le=1.0, description="chance that a fix is lost")

@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import functools
+import inspect
 import types
 import typing
 from typing import Annotated, Any, Union
@@ -101,10 +102,13 @@ def partial_model_problems(cls, data: dict, errors: list[dict], context: Any) ->
     for decorator in cls.__pydantic_decorators__.model_validators.values():
         if decorator.info.mode != "after":
             continue
+        takes_info = len(inspect.signature(decorator.func).parameters) > 1
         try:
-            decorator.func(partial)
-        except AttributeError:
-            continue
+            decorator.func(partial, types.SimpleNamespace(context=context)) if takes_info else decorator.func(
+                partial
+            )
+        except (AttributeError, ValidationError):
+            continue  # it read an invalid field (or it already reported, all fields being valid)
         except ValueError as exc:
             problems.append(str(exc))
     return problems

@@ -9,7 +9,9 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
+
+from runner.core.config import Strict
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,17 +71,17 @@ def _override(description: str, strictly_positive: bool = False):
     return Field(None, **bound, description=f"{description}; null: the sensor settings' value")
 
 
-class EkfConfig(BaseModel):
+class EkfConfig(Strict):
     """The EKF's options as a scenario's `estimator:` block gives them."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     estimate_gyro_bias: bool = Field(False, description="augment the state with the gyro bias, rad/s")
     estimate_wheel_scale: bool = Field(
         False, description="augment the state with each wheel's scale factor (true / reported travel)"
     )
-    initial_position_std: float = Field(0.01, ge=0.0, description="std of the initial x and y, m")
-    initial_heading_std: float = Field(0.01, ge=0.0, description="std of the initial heading, rad")
+    initial_position_std: float = Field(
+        0.01, gt=0.0, description="std of the initial x and y, m (> 0: P0 invertible)"
+    )
+    initial_heading_std: float = Field(0.01, gt=0.0, description="std of the initial heading, rad (> 0)")
     wheel_travel_std: float | None = _override("per-wheel travel std per encoder reading, m")
     wheel_slip_std: float | None = _override("per-wheel relative travel std per reading (fraction of travel)")
     wheel_scale_std: float | None = _override("initial std of each wheel scale factor (dimensionless)")

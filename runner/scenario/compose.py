@@ -15,38 +15,69 @@ import itertools
 import re
 from pathlib import Path
 
-import yaml
-
 from runner.errors import ScenarioError
-from runner.scenario.yamlsource import Loc, Mark, YamlSource, dotted, parse_dotted, read_yaml
+from runner.scenario.yamlsource import (
+    READ_LIMITS,
+    Loc,
+    Mark,
+    ReadLimits,
+    YamlSource,
+    dotted,
+    parse_dotted,
+    parse_yaml,
+    path_problem,
+    read_yaml,
+)
 
 _UNSAFE_NAME = re.compile(r"[^A-Za-z0-9_.=-]+")
 
 
-def load_document(path: Path, _chain: tuple[Path, ...] = ()) -> YamlSource:
-    """Read `path` and everything it extends, merged into one YamlSource."""
+def load_document(path: Path, limits: ReadLimits = READ_LIMITS, _chain: tuple[Path, ...] = ()) -> YamlSource:
+    """Read `path` and everything it extends, merged into one YamlSource.
+
+    Every base is read even when another fails, so their problems are reported together. A base is a
+    `.yaml`/`.yml` file holding a mapping; errors never quote a file that is not one.
+    """
     path = Path(path)
-    source = read_yaml(path)
+    source = read_yaml(path, limits)
     data = source.data
     if not isinstance(data, dict) or "extends" not in data:
         return source
-    bases = data["extends"] if isinstance(data["extends"], list) else [data["extends"]]
-    merged = YamlSource(path, {}, {})
+    listed = isinstance(data["extends"], list)
+    bases = data["extends"] if listed else [data["extends"]]
+    merged, problems = YamlSource(path, {}, {}), []
     for i, base in enumerate(bases):
-        loc = ("extends", i) if isinstance(data["extends"], list) else ("extends",)
-        if not isinstance(base, str):
-            raise ScenarioError([f"{source.mark(loc)}: {dotted(loc)}: must be a file name (got {base!r})"])
-        base_path = (path.parent / base).resolve()
-        if base_path in _chain or base_path == path.resolve():
-            raise ScenarioError([f"{source.mark(loc)}: {dotted(loc)}: extends itself through {base}"])
-        if not base_path.is_file():
-            raise ScenarioError([f"{source.mark(loc)}: {dotted(loc)}: no such file {str(base_path)!r}"])
-        base_source = load_document(base_path, _chain + (path.resolve(),))
+        loc = ("extends", i) if listed else ("extends",)
+        try:
+            base_source = _read_base(source, loc, base, limits, _chain + (path.resolve(),))
+        except ScenarioError as exc:
+            problems += [p for p in exc.problems if p not in problems]
+            continue
         _merge_into(merged, base_source.data, base_source.marks, ())
+    if problems:
+        raise ScenarioError(problems)
     own = {key: value for key, value in data.items() if key != "extends"}
     own_marks = {loc: mark for loc, mark in source.marks.items() if loc[:1] != ("extends",)}
     _merge_into(merged, own, own_marks, ())
     return merged
+
+
+def _read_base(source: YamlSource, loc: Loc, base, limits: ReadLimits, chain: tuple[Path, ...]) -> YamlSource:
+    where = f"{source.mark(loc)}: {dotted(loc)}"
+    if not isinstance(base, str) or not base:
+        raise ScenarioError([f"{where}: must be a file name (got {base!r})"])
+    problem = path_problem(source.path.parent / base)
+    if problem:
+        raise ScenarioError([f"{where}: {problem}"])
+    base_path = (source.path.parent / base).resolve()
+    if base_path.suffix not in (".yaml", ".yml"):
+        raise ScenarioError([f"{where}: a base must be a .yaml or .yml file"])
+    if base_path in chain:
+        raise ScenarioError([f"{where}: extends itself through {base}"])
+    base_source = load_document(base_path, limits, chain)
+    if not isinstance(base_source.data, dict):
+        raise ScenarioError([f"{where}: {base} does not hold a mapping of scenario keys"])
+    return base_source
 
 
 def _merge_into(target: YamlSource, data: dict, marks: dict[Loc, Mark], loc: Loc) -> None:
@@ -91,17 +122,21 @@ def set_value(source: YamlSource, loc: Loc, value, mark: Mark) -> None:
     source.marks[loc] = mark
 
 
-def apply_overrides(source: YamlSource, assignments: list[str]) -> None:
-    """Apply `--set key.path=value` assignments (values in YAML syntax) in order."""
+def apply_overrides(source: YamlSource, assignments: list[str], limits: ReadLimits = READ_LIMITS) -> None:
+    """Apply `--set key.path=value` assignments (values in YAML syntax) in order.
+
+    Each problem is one line that names the `--set` (never a file line).
+    """
     for assignment in assignments:
         key, sep, text = assignment.partition("=")
         mark = Mark(f"--set {assignment}")
         try:
             if not sep:
                 raise ValueError("expected key.path=value")
-            loc, value = parse_dotted(key.strip()), yaml.safe_load(text)
-        except (ValueError, yaml.YAMLError) as exc:
+            loc = parse_dotted(key.strip())
+        except ValueError as exc:
             raise ScenarioError([f"{mark}: {exc}"]) from None
+        value = parse_yaml(text, Path(str(mark)), limits).data
         set_value(source, loc, value, mark)
 
 

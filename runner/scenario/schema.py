@@ -11,11 +11,20 @@ from __future__ import annotations
 
 import difflib
 import functools
+import math
 import re
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BeforeValidator, Field, PositiveFloat, ValidationError, field_validator, model_validator
+from pydantic import (
+    BeforeValidator,
+    Field,
+    PositiveFloat,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from runner.analysis.criteria import Criterion
 from runner.analysis.registry import CHECKABLE_METRICS, ROBOT_METRICS, Tolerance
@@ -26,10 +35,11 @@ from runner.core.paths import PATH_KINDS, SpeedProfile
 from runner.core.sensors import SensorsConfig
 from runner.errors import ScenarioError
 from runner.estimation.estimators import ESTIMATORS, TruthConfig
+from runner.scenario.checks import RunLimits, limit_problems, physical_problems
 from runner.scenario.compose import apply_overrides, expand_matrix, load_document
 from runner.scenario.disturbances import DISTURBANCE_KINDS
 from runner.scenario.video_config import VideoConfig
-from runner.scenario.yamlsource import Loc, YamlSource, dotted
+from runner.scenario.yamlsource import READ_LIMITS, Loc, ReadLimits, YamlSource, dotted, path_problem
 
 _NAME = r"^[A-Za-z0-9_.=-]+$"
 PHYSICS_HZ = 240.0
@@ -105,8 +115,9 @@ class RobotSpec(Strict):
     @field_validator("urdf")
     @classmethod
     def _urdf_exists(cls, urdf: str) -> str:
-        if not Path(urdf).is_file():
-            raise ValueError(f"no such file {urdf!r}")
+        problem = path_problem(urdf)
+        if problem:
+            raise ValueError(problem)
         return urdf
 
     @field_validator("color")
@@ -166,12 +177,38 @@ class Scenario(Strict):
         None, description="variants sharing a group get comparison figures; default: a matrix's variants"
     )
     variant: dict[str, Any] = Field(default_factory=dict, description="set by matrix: this variant's values")
+    limits: RunLimits = Field(RunLimits(), description="what this scenario may cost (see README, Errors)")
+
+    @field_validator("robots", mode="wrap")
+    @classmethod
+    def _unique_robot_names(cls, robots, handler):
+        """Duplicate names are found in the raw items, so errors inside the robots do not hide them."""
+        try:
+            out, errors = handler(robots), []
+        except ValidationError as exc:
+            out, errors = None, [_raisable(e) for e in exc.errors()]
+        names = [r.get("name", "robot") if isinstance(r, dict) else None for r in robots or []]
+        if isinstance(robots, list):
+            errors += [
+                _value_error((i, "name") if "name" in robots[i] else (i,), f"another robot is named {name!r}")
+                for i, name in enumerate(names)
+                if name is not None and names.index(name) != i
+            ]
+        if errors:
+            raise ValidationError.from_exception_data("robots", errors)
+        return out
 
     @model_validator(mode="after")
-    def _unique_robot_names(self) -> Scenario:
-        names = [r.name for r in self.robots]
-        if len(set(names)) != len(names):
-            raise ValueError(f"robot names must be unique (got {names})")
+    def _runs_as_written(self, info: ValidationInfo) -> Scenario:
+        """Limits, durations, URDFs, masses, zones, camera target and sensors: checked before a run."""
+        context = info.context or {}
+        problems = limit_problems(self) + physical_problems(
+            self, context.get("file_bytes", READ_LIMITS.file_bytes)
+        )
+        if problems:
+            raise ValidationError.from_exception_data(
+                "Scenario", [_value_error(loc, m) for loc, m in problems]
+            )
         return self
 
     def steps_per_tick(self, robot: RobotSpec) -> int:
@@ -192,22 +229,41 @@ class Scenario(Strict):
         return self.model_copy(update={"robots": robots})
 
 
+def _value_error(loc: tuple, message: str) -> dict:
+    return {"type": "value_error", "loc": loc, "input": None, "ctx": {"error": ValueError(message)}}
+
+
+def _raisable(error: dict) -> dict:
+    out = {"type": error["type"], "loc": error["loc"], "input": error.get("input")}
+    return {**out, "ctx": error["ctx"]} if error.get("ctx") else out
+
+
 _SHORT_FORM = ("robot", "path", "controller")
 _INTERNAL_KEYS = ("variant",)  # set by the loader, not written by users
 
 
-def load_scenarios(path: str | Path, overrides: list[str] = ()) -> list[Scenario]:
+def load_scenarios(
+    path: str | Path, overrides: list[str] = (), limits: ReadLimits = READ_LIMITS
+) -> list[Scenario]:
     """Read, compose, validate and resolve a scenario file: one Scenario per matrix variant.
 
-    Raises ScenarioError listing every problem of every variant, in file order.
+    Raises ScenarioError listing every problem of every variant, in file order; nothing else escapes
+    for any content of the file (bounded by `limits` and the scenario's own `limits:`).
     """
-    source = load_document(Path(path))
+    try:
+        return _load(Path(path), list(overrides), limits)
+    except RecursionError:
+        raise ScenarioError([f"{path}: nested too deeply to check"]) from None
+
+
+def _load(path: Path, overrides: list[str], limits: ReadLimits) -> list[Scenario]:
+    source = load_document(path, limits)
     if not isinstance(source.data, dict):
         raise ScenarioError([f"{source.mark(())}: (top level): must be a mapping of keys"])
-    apply_overrides(source, list(overrides))
+    apply_overrides(source, overrides, limits)
     scenarios, problems = [], []
     for variant, variant_source in expand_matrix(source):
-        scenario, found = _validate(variant_source, variant)
+        scenario, found = _validate(variant_source, variant, limits)
         scenarios.append(scenario)
         problems += [p for p in found if p not in problems]
     if problems:
@@ -223,14 +279,19 @@ def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
     return scenarios[0]
 
 
-def _validate(source: YamlSource, variant: dict) -> tuple[Scenario | None, list]:
+def _validate(source: YamlSource, variant: dict, limits: ReadLimits) -> tuple[Scenario | None, list]:
     """Validate one variant; returns the Scenario (or None) and its problems as ((file, line, col), text)."""
     data, to_user = _expand_short_form(source.data)
     data.setdefault("name", source.path.stem)
     data["variant"] = variant
     _resolve_files(data, source, to_user, ())
     try:
-        context = {"physics_hz": data.get("physics_hz", PHYSICS_HZ), "robot_names": _robot_names(data)}
+        context = {
+            "physics_hz": _finite(data.get("physics_hz", PHYSICS_HZ)),
+            "robot_names": _robot_names(data),
+            "file_bytes": limits.file_bytes,
+            "waypoints": _limit(data, "waypoints"),
+        }
         scenario = Scenario.model_validate(data, context=context)
         return scenario.with_colors(), []
     except ValidationError as exc:
@@ -240,6 +301,23 @@ def _validate(source: YamlSource, variant: dict) -> tuple[Scenario | None, list]
         mark = source.mark(to_user(loc))
         located.append(((mark.origin, mark.line, mark.column), f"{mark}: {dotted(to_user(loc))}: {msg}"))
     return None, located
+
+
+def _finite(value):
+    """A number for the validation context, or None (the field's own error reports it)."""
+    ok = (
+        isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
+    )
+    return value if ok else None
+
+
+def _limit(data: dict, name: str) -> int:
+    """One of the scenario's `limits:` as written if valid, else its default."""
+    given = data.get("limits")
+    try:
+        return getattr(RunLimits.model_validate(given if isinstance(given, dict) else {}), name)
+    except ValidationError:
+        return getattr(RunLimits(), name)
 
 
 def _robot_names(data: dict) -> list[str] | None:
@@ -255,7 +333,7 @@ def _resolve_files(node, source: YamlSource, to_user, loc: Loc) -> None:
     items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
     for key, value in list(items):
         here = loc + (key,)
-        if key in FILE_KEYS and isinstance(value, str):
+        if key in FILE_KEYS and isinstance(value, str) and not ("\x00" in value or len(value) > 4096):
             origin = Path(source.mark(to_user(here)).origin)
             base = origin.parent if origin.is_file() else Path.cwd()
             node[key] = str((base / value).resolve())

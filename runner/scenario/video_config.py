@@ -4,15 +4,15 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, PositiveFloat, field_validator
+from pydantic import Field, PositiveFloat, field_validator
+
+from runner.core.config import Strict
 
 _SIZE_RANGE = (32, 4096)
 
 
-class VideoConfig(BaseModel):
+class VideoConfig(Strict):
     """How a run's video is made (the scenario's `video:` key)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     enabled: bool = Field(True, description="write <name>.mp4 with the run's results")
     size: tuple[int, int] = Field(

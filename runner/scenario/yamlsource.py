@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -40,45 +41,199 @@ class YamlSource:
         return Mark(str(self.path), 1, 1)
 
 
-def read_yaml(path: Path) -> YamlSource:
-    """Parse `path`, refusing duplicate keys; a syntax error becomes a ScenarioError at its position."""
+@dataclass(frozen=True)
+class ReadLimits:
+    """What reading one YAML file may cost (raise them with `runner --limit NAME=VALUE`).
+
+    A file cannot vouch for itself before it has been read, so these come from the command line,
+    not from the scenario's `limits:` block.
+    """
+
+    file_bytes: int = 1_000_000  # a scenario, base or waypoint CSV file
+    yaml_nodes: int = 50_000  # values after alias expansion (an alias bomb stops here)
+    yaml_depth: int = 64  # nested mappings and lists
+
+
+READ_LIMITS = ReadLimits()
+
+
+def read_capped(path: Path, max_bytes: int, what: str = "file") -> str:
+    """The UTF-8 text of `path`, reading at most `max_bytes` (so /dev/zero answers at once).
+
+    Raises ScenarioError whose message never quotes the file's content.
+    """
+    problem = path_problem(path)
+    if problem:
+        raise ScenarioError([f"{_shown(path)}: {problem}"])
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as stream:
+            data = stream.read(max_bytes + 1)
     except OSError as exc:
-        raise ScenarioError([f"{path}: cannot read the file ({exc.strerror})"]) from exc
-    loader = yaml.SafeLoader(text)
+        raise ScenarioError([f"{_shown(path)}: cannot read the {what} ({exc.strerror})"]) from None
+    if len(data) > max_bytes:
+        raise ScenarioError(
+            [f"{_shown(path)}: the {what} is larger than the limit of {max_bytes} bytes "
+             f"(raise it with --limit file_bytes=N)"]
+        )  # fmt: skip
     try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line, column = _position(data, exc.start)
+        raise ScenarioError([f"{_shown(path)}:{line}:{column}: the {what} is not UTF-8 text"]) from None
+
+
+def path_problem(path) -> str | None:
+    """Why `path` cannot name a readable regular file (without quoting anything it holds), or None."""
+    text = str(path)
+    if "\x00" in text:
+        return "a file name cannot hold a NUL byte"
+    if len(text) > 4096 or any(len(part) > 255 for part in Path(text).parts):
+        return "the file name is too long"
+    try:
+        mode = Path(text).stat().st_mode
+    except FileNotFoundError:
+        return f"no such file {_shown(text)!r}"
+    except OSError as exc:
+        return f"cannot read the file ({exc.strerror})"
+    if not (stat.S_ISREG(mode) or stat.S_ISCHR(mode)):
+        return "is not a file"
+    return None
+
+
+def _shown(path) -> str:
+    """`path` as an error may print it: NUL bytes escaped, cut after 200 characters."""
+    text = str(path).replace("\x00", "\\0")
+    return text if len(text) <= 200 else text[:200] + "..."
+
+
+def _position(data: bytes, offset: int) -> tuple[int, int]:
+    """1-based (line, column) of a byte offset."""
+    line_start = data.rfind(b"\n", 0, offset) + 1
+    return data.count(b"\n", 0, offset) + 1, offset - line_start + 1
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that refuses nesting deeper than `max_depth` (before Python's recursion limit)."""
+
+    max_depth = ReadLimits.yaml_depth
+
+    def compose_node(self, parent, index):
+        self.depth = getattr(self, "depth", 0) + 1
+        try:
+            if self.depth > self.max_depth:
+                mark = self.peek_event().start_mark
+                raise _TooDeep(mark)
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
+
+
+class _TooDeep(Exception):
+    def __init__(self, mark):
+        self.mark = mark
+
+
+#: The only YAML tags a scenario may use (YAML 1.1's core: no sets, binary or Python objects).
+_TAGS = {f"tag:yaml.org,2002:{t}" for t in ("null", "bool", "int", "float", "str", "timestamp", "map", "seq")}
+
+
+def read_yaml(path: Path, limits: ReadLimits = READ_LIMITS) -> YamlSource:
+    """Parse `path`, refusing duplicate keys; every problem found becomes a line of one ScenarioError.
+
+    Bounded cost: at most `limits.file_bytes` are read, nesting and alias expansion are capped.
+    """
+    return parse_yaml(read_capped(path, limits.file_bytes, "scenario file"), path, limits, empty={})
+
+
+def parse_yaml(text: str, path: Path, limits: ReadLimits = READ_LIMITS, empty=None) -> YamlSource:
+    """Parse YAML `text` written in `path` (a file, or an origin such as `--set k=v`); see read_yaml.
+
+    An empty document gives `empty` (read_yaml: an empty mapping).
+    """
+    source = YamlSource(path, None)
+    loader = None
+    try:
+        loader = _Loader(text)
+        loader.max_depth = limits.yaml_depth
         root = loader.get_single_node()
-        source = YamlSource(path, None)
-        source.data = {} if root is None else _build(loader, root, (), source)
-        return source
+        builder = _Builder(loader, source, limits.yaml_nodes)
+        source.data = empty if root is None else builder.build(root, ())
+    except _TooDeep as exc:
+        where = f"{_shown(path)}:{exc.mark.line + 1}:{exc.mark.column + 1}"
+        raise ScenarioError(
+            [f"{where}: nested deeper than the limit of {limits.yaml_depth} levels "
+             f"(raise it with --limit yaml_depth=N)"]
+        ) from None  # fmt: skip
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
-        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
-        raise ScenarioError([f"{where}: invalid YAML: {exc.problem or exc.context}"]) from exc
+        where = f"{_shown(path)}:{mark.line + 1}:{mark.column + 1}" if mark else _shown(path)
+        raise ScenarioError([f"{where}: invalid YAML: {_unquoted(exc.problem or exc.context)}"]) from None
+    except yaml.reader.ReaderError as exc:
+        line, column = _position(text.encode("utf-8"), len(text[: exc.position].encode("utf-8")))
+        raise ScenarioError(
+            [f"{_shown(path)}:{line}:{column}: invalid YAML: character U+{exc.character:04X} is not allowed"]
+        ) from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError([f"{_shown(path)}: invalid YAML ({type(exc).__name__})"]) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
+    if builder.problems:
+        raise ScenarioError(builder.problems)
+    return source
+
+
+def _unquoted(problem: str) -> str:
+    """PyYAML's problem text without the characters it quotes from the file."""
+    return problem.split(" '", 1)[0] if "found character" in problem else problem
 
 
 def _mark(source: YamlSource, node: yaml.Node) -> Mark:
     return Mark(str(source.path), node.start_mark.line + 1, node.start_mark.column + 1)
 
 
-def _build(loader: yaml.SafeLoader, node: yaml.Node, loc: Loc, source: YamlSource):
-    source.marks.setdefault(loc, _mark(source, node))
-    if isinstance(node, yaml.MappingNode):
-        loader.flatten_mapping(node)  # resolves `<<: *anchor` merge keys
+class _Builder:
+    """Plain data from a node tree, with the Mark of every key path; counts nodes as aliases expand."""
+
+    def __init__(self, loader: yaml.SafeLoader, source: YamlSource, max_nodes: int):
+        self.loader, self.source, self.left = loader, source, max_nodes
+        self.max_nodes = max_nodes
+        self.problems: list[str] = []
+
+    def build(self, node: yaml.Node, loc: Loc):
+        self.left -= 1
+        if self.left < 0:
+            raise ScenarioError(
+                [f"{_mark(self.source, node)}: {dotted(loc)}: more than the limit of {self.max_nodes} "
+                 f"YAML values once aliases are expanded (raise it with --limit yaml_nodes=N)"]
+            )  # fmt: skip
+        self.source.marks.setdefault(loc, _mark(self.source, node))
+        if node.tag not in _TAGS:
+            self.problems.append(
+                f"{_mark(self.source, node)}: {dotted(loc)}: unsupported YAML tag {node.tag!r}"
+            )
+            return None
+        if isinstance(node, yaml.MappingNode):
+            return self._mapping(node, loc)
+        if isinstance(node, yaml.SequenceNode):
+            return [self.build(item, loc + (i,)) for i, item in enumerate(node.value)]
+        return self.loader.construct_object(node)
+
+    def _mapping(self, node: yaml.MappingNode, loc: Loc) -> dict:
+        self.loader.flatten_mapping(node)  # resolves `<<: *anchor` merge keys
         out = {}
         for key_node, value_node in node.value:
-            key = loader.construct_object(key_node, deep=True)
+            here = _mark(self.source, key_node)
+            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag not in _TAGS:
+                self.problems.append(f"{here}: {dotted(loc)}: a key must be a plain name, not a mapping")
+                continue
+            key = str(self.loader.construct_object(key_node))  # `1:` or `true:` are names too
             if key in out:
-                raise ScenarioError([f"{_mark(source, key_node)}: {dotted(loc + (key,))}: duplicate key"])
-            source.marks[loc + (key,)] = _mark(source, key_node)
-            out[key] = _build(loader, value_node, loc + (key,), source)
+                self.problems.append(f"{here}: {dotted(loc + (key,))}: duplicate key")
+                continue
+            self.source.marks[loc + (key,)] = here
+            out[key] = self.build(value_node, loc + (key,))
         return out
-    if isinstance(node, yaml.SequenceNode):
-        return [_build(loader, item, loc + (i,), source) for i, item in enumerate(node.value)]
-    return loader.construct_object(node, deep=True)
 
 
 def dotted(loc: Loc) -> str:

@@ -1,0 +1,127 @@
+"""Checks across a whole scenario that lint runs, so a run cannot fail (or do nothing) for their reason.
+
+Each returns (key path, message) pairs; `Scenario` raises them together with the field errors.
+"""
+
+from __future__ import annotations
+
+from pydantic import Field, PositiveInt
+
+from runner.core.config import Strict
+from runner.scenario.urdf_check import urdf_facts
+
+#: Bytes per recorded value (float64) of the trace, for the memory estimate.
+_VALUE_BYTES = 8
+
+
+class RunLimits(Strict):
+    """What one scenario may cost. A scenario that needs more says so here (CI then runs it as is)."""
+
+    robots: PositiveInt = Field(50, description="robots in one world")
+    seeds: PositiveInt = Field(100, description="seeds per variant")
+    physics_steps: PositiveInt = Field(2_000_000, description="duration x physics_hz")
+    trace_mb: PositiveInt = Field(1024, description="estimated memory of the recorded trace, MB")
+    waypoints: PositiveInt = Field(10_000, description="points of one waypoints path")
+
+
+def limit_problems(scenario, seeds: int | None = None) -> list[tuple[tuple, str]]:
+    """The limits of `scenario.limits` it exceeds."""
+    from runner.trace.record import COLUMNS  # numpy only; numpy is loaded by the paths already
+
+    limits, out = scenario.limits, []
+
+    def over(loc, what, value, name):
+        out.append((loc, f"{what} {value:g} exceeds the limit of {getattr(limits, name)} "
+                         f"(raise it with limits: {{{name}: N}} in the scenario)"))  # fmt: skip
+
+    if len(scenario.robots) > limits.robots:
+        over(("robots",), "the number of robots", len(scenario.robots), "robots")
+    if scenario.seeds > limits.seeds:
+        over(("seeds",), "the number of seeds", scenario.seeds, "seeds")
+    steps = scenario.duration * scenario.physics_hz
+    if steps > limits.physics_steps:
+        over(("duration",), "duration x physics_hz =", steps, "physics_steps")
+    ticks = sum(scenario.duration / r.controller.Ts for r in scenario.robots)
+    megabytes = ticks * len(COLUMNS) * _VALUE_BYTES / 1e6
+    if megabytes > limits.trace_mb:
+        over(("duration",), "the trace's estimated memory (MB)", megabytes, "trace_mb")
+    for i, robot in enumerate(scenario.robots):
+        points = getattr(robot.path, "points", None)
+        if points is not None and len(points) > limits.waypoints:
+            over(("robots", i, "path"), "the number of waypoints", len(points), "waypoints")
+    return out
+
+
+def physical_problems(scenario, max_file_bytes: int) -> list[tuple[tuple, str]]:
+    """Durations, URDFs, masses, camera targets and zones that cannot act as written."""
+    out: list[tuple[tuple, str]] = []
+    step = 1.0 / scenario.physics_hz
+    names = [r.name for r in scenario.robots]
+    facts = {}
+    for i, robot in enumerate(scenario.robots):
+        if scenario.duration < robot.controller.Ts:
+            out.append((("duration",), f"must last at least one control period of {robot.name!r} "
+                                       f"({robot.controller.Ts:g} s)"))  # fmt: skip
+        try:
+            facts[robot.name] = urdf_facts(robot.urdf, max_file_bytes)
+        except ValueError as exc:
+            out.append((("robots", i, "urdf"), str(exc)))
+            continue
+        for key in ("left_wheel_joint", "right_wheel_joint"):
+            problem = facts[robot.name].wheel_problem(getattr(robot, key))
+            if problem:
+                out.append((("robots", i, key), problem))
+    for i, dist in enumerate(scenario.disturbances):
+        here = ("disturbances", i)
+        duration = getattr(dist, "duration", None)
+        if duration is not None and duration < step:
+            out.append((here + ("duration",), f"must last at least one physics step ({step:g} s)"))
+        targets = [r for r in scenario.robots if getattr(dist, "robot", None) in (None, r.name)]
+        if getattr(dist, "zone", None) is not None:
+            out += [(here + ("zone",), m) for m in _zone_problems(dist.zone, targets, facts)]
+    out += _mass_problems(scenario, facts)
+    follow = scenario.video.follow
+    if follow is not None and follow not in names:
+        out.append((("video", "follow"), f"no robot named {follow!r} (robots: {', '.join(names)})"))
+    return out
+
+
+def _zone_problems(zone, robots, facts) -> list[str]:
+    """A zone is checked at control ticks: it must be at least as wide as a tick's travel at top speed.
+
+    Then a robot crossing it through its centre is always seen inside at some tick.
+    """
+    extent = 2.0 * zone.radius if zone.radius is not None else min(zone.size)
+    out = []
+    for robot in robots:
+        known = facts.get(robot.name)
+        speeds = (
+            [known.top_speed(robot.left_wheel_joint), known.top_speed(robot.right_wheel_joint)]
+            if known
+            else []
+        )
+        if not speeds or None in speeds:
+            continue
+        travel = max(speeds) * robot.controller.Ts
+        if extent < travel:
+            out.append(f"is {extent:g} m across, less than the {travel:g} m robot {robot.name!r} can travel "
+                       f"in one control period at top speed: it could pass between two checks")  # fmt: skip
+    return out
+
+
+def _mass_problems(scenario, facts) -> list[tuple[tuple, str]]:
+    """Payloads may not take a robot's base mass to zero or below, whatever subset is active."""
+    out = []
+    for robot in scenario.robots:
+        known = facts.get(robot.name)
+        if known is None or known.base_mass is None:
+            continue
+        removed = [
+            (i, d.mass) for i, d in enumerate(scenario.disturbances)
+            if d.type == "payload" and d.mass < 0 and d.robot in (None, robot.name)
+        ]  # fmt: skip
+        if removed and known.base_mass + sum(m for _, m in removed) <= 0.0:
+            out.append(((("disturbances", removed[-1][0], "mass")), (
+                f"takes robot {robot.name!r}'s base mass of {known.base_mass:g} kg to "
+                f"{known.base_mass + sum(m for _, m in removed):g} kg; it must stay above 0")))  # fmt: skip
+    return out
