@@ -83,8 +83,9 @@ def _adapter(cls, name: str) -> TypeAdapter:
 
 def partial_model_problems(cls, data: dict, errors: list[dict], context: Any) -> list[str]:
     """The messages of `cls`'s after-validators that fail on the fields of `data` that are valid."""
+    checks = [d for d in cls.__pydantic_decorators__.model_validators.values() if d.info.mode == "after"]
     bad = {e["loc"][0] for e in errors if e["loc"]}
-    if not bad or any(not e["loc"] for e in errors):
+    if not checks or not bad or any(not e["loc"] for e in errors):
         return []  # the model-level checks already ran (and failed), or nothing is known
     values = {}
     for name, field in cls.model_fields.items():
@@ -99,9 +100,7 @@ def partial_model_problems(cls, data: dict, errors: list[dict], context: Any) ->
     for name in bad:
         partial.__dict__.pop(name, None)  # reading it now raises AttributeError: the check is skipped
     problems = []
-    for decorator in cls.__pydantic_decorators__.model_validators.values():
-        if decorator.info.mode != "after":
-            continue
+    for decorator in checks:
         takes_info = len(inspect.signature(decorator.func).parameters) > 1
         try:
             decorator.func(partial, types.SimpleNamespace(context=context)) if takes_info else decorator.func(

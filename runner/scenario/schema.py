@@ -129,7 +129,14 @@ class RobotSpec(Strict):
 
     @model_validator(mode="after")
     def _profile_fits_the_path(self) -> RobotSpec:
-        problem = self.speed_profile.check(self.path.start_speed())
+        try:
+            start = self.path.reference(0.0, self.speed_profile)
+            speed = self.path.start_speed()
+        except (OverflowError, ZeroDivisionError, ValueError):
+            start, speed = None, math.inf
+        if start is None or not all(map(math.isfinite, (start.x, start.y, start.v, start.w, speed))):
+            raise ValueError("path: its values are too large to compute a finite reference")
+        problem = self.speed_profile.check(speed)
         if problem:
             raise ValueError(f"speed_profile: {problem}")
         return self
@@ -187,8 +194,8 @@ class Scenario(Strict):
             out, errors = handler(robots), []
         except ValidationError as exc:
             out, errors = None, [_raisable(e) for e in exc.errors()]
-        names = [r.get("name", "robot") if isinstance(r, dict) else None for r in robots or []]
         if isinstance(robots, list):
+            names = [r.get("name", "robot") if isinstance(r, dict) else None for r in robots]
             errors += [
                 _value_error((i, "name") if "name" in robots[i] else (i,), f"another robot is named {name!r}")
                 for i, name in enumerate(names)
