@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pydantic import Field, PositiveInt
 
-from runner.core.config import Strict
+from runner.core.config import Strict, check_whole_physics_steps
 from runner.scenario.urdf_check import urdf_facts
 
 #: Bytes per recorded value (float64) of the trace, for the memory estimate.
@@ -52,6 +52,13 @@ def limit_problems(scenario, seeds: int | None = None) -> list[tuple[tuple, str]
     return out
 
 
+class _Context:
+    """What check_whole_physics_steps reads from a ValidationInfo."""
+
+    def __init__(self, physics_hz: float):
+        self.context = {"physics_hz": physics_hz}
+
+
 def physical_problems(scenario, max_file_bytes: int) -> list[tuple[tuple, str]]:
     """Durations, URDFs, masses, camera targets and zones that cannot act as written."""
     out: list[tuple[tuple, str]] = []
@@ -59,6 +66,12 @@ def physical_problems(scenario, max_file_bytes: int) -> list[tuple[tuple, str]]:
     names = [r.name for r in scenario.robots]
     facts = {}
     for i, robot in enumerate(scenario.robots):
+        if "Ts" not in robot.controller.model_fields_set:  # a default: its field check did not run
+            try:
+                what = f"the default control period of robot {robot.name!r} (controller.Ts)"
+                check_whole_physics_steps(robot.controller.Ts, _Context(scenario.physics_hz), what)
+            except ValueError as exc:
+                out.append((("physics_hz",), str(exc)))
         if scenario.duration < robot.controller.Ts:
             out.append((("duration",), f"must last at least one control period of {robot.name!r} "
                                        f"({robot.controller.Ts:g} s)"))  # fmt: skip

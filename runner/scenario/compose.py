@@ -43,19 +43,23 @@ def load_document(path: Path, limits: ReadLimits = READ_LIMITS, _chain: tuple[Pa
     data = source.data
     if not isinstance(data, dict) or "extends" not in data:
         return source
+    problems = list(source.problems)
     listed = isinstance(data["extends"], list)
     bases = data["extends"] if listed else [data["extends"]]
-    merged, problems = YamlSource(path, {}, {}), []
+    merged, failed = YamlSource(path, {}, {}), False
     for i, base in enumerate(bases):
         loc = ("extends", i) if listed else ("extends",)
         try:
             base_source = _read_base(source, loc, base, limits, _chain + (path.resolve(),))
         except ScenarioError as exc:
             problems += [p for p in exc.problems if p not in problems]
+            failed = True
             continue
+        problems += [p for p in base_source.problems if p not in problems]
         _merge_into(merged, base_source.data, base_source.marks, ())
-    if problems:
+    if failed:  # validating without a base would only add noise (its keys would be missing)
         raise ScenarioError(problems)
+    merged.problems = problems
     own = {key: value for key, value in data.items() if key != "extends"}
     own_marks = {loc: mark for loc, mark in source.marks.items() if loc[:1] != ("extends",)}
     _merge_into(merged, own, own_marks, ())
@@ -75,9 +79,22 @@ def _read_base(source: YamlSource, loc: Loc, base, limits: ReadLimits, chain: tu
     if base_path in chain:
         raise ScenarioError([f"{where}: extends itself through {base}"])
     base_source = load_document(base_path, limits, chain)
-    if not isinstance(base_source.data, dict):
+    if not looks_like_a_scenario(base_source.data):
         raise ScenarioError([f"{where}: {base} does not hold a mapping of scenario keys"])
     return base_source
+
+
+def looks_like_a_scenario(data) -> bool:
+    """A mapping with at least one scenario key: only then may errors quote what the file holds."""
+    return isinstance(data, dict) and (not data or any(key in SCENARIO_KEYS for key in data))
+
+
+#: Every top-level key a scenario (or a base) may have, the short form's included.
+SCENARIO_KEYS = frozenset({
+    "name", "seed", "duration", "physics_hz", "robots", "disturbances", "metrics", "guards", "criteria",
+    "tolerances", "seeds", "video", "figures", "group", "limits", "robot", "path", "controller", "extends",
+    "matrix",
+})  # fmt: skip
 
 
 def _merge_into(target: YamlSource, data: dict, marks: dict[Loc, Mark], loc: Loc) -> None:
@@ -136,7 +153,10 @@ def apply_overrides(source: YamlSource, assignments: list[str], limits: ReadLimi
             loc = parse_dotted(key.strip())
         except ValueError as exc:
             raise ScenarioError([f"{mark}: {exc}"]) from None
-        value = parse_yaml(text, Path(str(mark)), limits).data
+        parsed = parse_yaml(text, Path(str(mark)), limits)
+        if parsed.problems:
+            raise ScenarioError(parsed.problems[:1])
+        value = parsed.data
         set_value(source, loc, value, mark)
 
 

@@ -36,7 +36,12 @@ from runner.core.sensors import SensorsConfig
 from runner.errors import ScenarioError
 from runner.estimation.estimators import ESTIMATORS, TruthConfig
 from runner.scenario.checks import RunLimits, limit_problems, physical_problems
-from runner.scenario.compose import apply_overrides, expand_matrix, load_document
+from runner.scenario.compose import (
+    apply_overrides,
+    expand_matrix,
+    load_document,
+    looks_like_a_scenario,
+)
 from runner.scenario.disturbances import DISTURBANCE_KINDS
 from runner.scenario.video_config import VideoConfig
 from runner.scenario.yamlsource import READ_LIMITS, Loc, ReadLimits, YamlSource, dotted, path_problem
@@ -266,15 +271,21 @@ def load_scenarios(
 def _load(path: Path, overrides: list[str], limits: ReadLimits) -> list[Scenario]:
     source = load_document(path, limits)
     if not isinstance(source.data, dict):
-        raise ScenarioError([f"{source.mark(())}: (top level): must be a mapping of keys"])
-    apply_overrides(source, overrides, limits)
+        raise ScenarioError(source.problems + [f"{source.mark(())}: (top level): must be a mapping of keys"])
+    if not looks_like_a_scenario(source.data):
+        raise ScenarioError([f"{path}: not a scenario: none of its keys is a scenario key"])
+    try:
+        apply_overrides(source, overrides, limits)
+        variants = expand_matrix(source)
+    except ScenarioError as exc:
+        raise ScenarioError(source.problems + exc.problems) from None
     scenarios, problems = [], []
-    for variant, variant_source in expand_matrix(source):
+    for variant, variant_source in variants:
         scenario, found = _validate(variant_source, variant, limits)
         scenarios.append(scenario)
         problems += [p for p in found if p not in problems]
-    if problems:
-        raise ScenarioError([text for _, text in sorted(problems)])
+    if source.problems or problems:
+        raise ScenarioError(source.problems + [text for _, text in sorted(problems)])
     return scenarios
 
 

@@ -32,6 +32,7 @@ class YamlSource:
     path: Path
     data: object
     marks: dict[Loc, Mark] = field(default_factory=dict)
+    problems: list[str] = field(default_factory=list)  # found while reading; the data skips those values
 
     def mark(self, loc: Loc) -> Mark:
         """The Mark of the deepest known prefix of `loc`."""
@@ -138,7 +139,8 @@ _TAGS = {f"tag:yaml.org,2002:{t}" for t in ("null", "bool", "int", "float", "str
 
 
 def read_yaml(path: Path, limits: ReadLimits = READ_LIMITS) -> YamlSource:
-    """Parse `path`, refusing duplicate keys; every problem found becomes a line of one ScenarioError.
+    """Parse `path`. A syntax error or an exceeded limit raises ScenarioError; duplicate keys, tags and
+    mappings as keys are left out of the data and listed in `problems`, so the rest is still checked.
 
     Bounded cost: at most `limits.file_bytes` are read, nesting and alias expansion are capped.
     """
@@ -178,8 +180,7 @@ def parse_yaml(text: str, path: Path, limits: ReadLimits = READ_LIMITS, empty=No
     finally:
         if loader is not None:
             loader.dispose()
-    if builder.problems:
-        raise ScenarioError(builder.problems)
+    source.problems = builder.problems
     return source
 
 
@@ -190,6 +191,9 @@ def _unquoted(problem: str) -> str:
 
 def _mark(source: YamlSource, node: yaml.Node) -> Mark:
     return Mark(str(source.path), node.start_mark.line + 1, node.start_mark.column + 1)
+
+
+_REFUSED = object()  # a value left out of the data (its problem is listed)
 
 
 class _Builder:
@@ -210,13 +214,14 @@ class _Builder:
         self.source.marks.setdefault(loc, _mark(self.source, node))
         if node.tag not in _TAGS:
             self.problems.append(
-                f"{_mark(self.source, node)}: {dotted(loc)}: unsupported YAML tag {node.tag!r}"
+                f"{_mark(self.source, node)}: {dotted(loc)}: YAML tag {node.tag!r} is not allowed"
             )
-            return None
+            return _REFUSED
         if isinstance(node, yaml.MappingNode):
             return self._mapping(node, loc)
         if isinstance(node, yaml.SequenceNode):
-            return [self.build(item, loc + (i,)) for i, item in enumerate(node.value)]
+            items = [self.build(item, loc + (i,)) for i, item in enumerate(node.value)]
+            return [None if item is _REFUSED else item for item in items]
         return self.loader.construct_object(node)
 
     def _mapping(self, node: yaml.MappingNode, loc: Loc) -> dict:
@@ -232,7 +237,9 @@ class _Builder:
                 self.problems.append(f"{here}: {dotted(loc + (key,))}: duplicate key")
                 continue
             self.source.marks[loc + (key,)] = here
-            out[key] = self.build(value_node, loc + (key,))
+            value = self.build(value_node, loc + (key,))
+            if value is not _REFUSED:
+                out[key] = value
         return out
 
 
