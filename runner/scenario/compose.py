@@ -56,10 +56,11 @@ def load_document(path: Path, limits: ReadLimits = READ_LIMITS, _chain: tuple[Pa
             failed = True
             continue
         problems += [p for p in base_source.problems if p not in problems]
+        merged.refused |= base_source.refused
         _merge_into(merged, base_source.data, base_source.marks, ())
     if failed:  # validating without a base would only add noise (its keys would be missing)
         raise ScenarioError(problems)
-    merged.problems = problems
+    merged.problems, merged.refused = problems, merged.refused | source.refused
     own = {key: value for key, value in data.items() if key != "extends"}
     own_marks = {loc: mark for loc, mark in source.marks.items() if loc[:1] != ("extends",)}
     _merge_into(merged, own, own_marks, ())
@@ -184,7 +185,7 @@ def expand_matrix(source: YamlSource) -> list[tuple[dict, YamlSource]]:
     base = {k: v for k, v in data.items() if k != "matrix"}
     variants = []
     for combo in itertools.product(*(range(len(values)) for _, _, values in axes)):
-        variant_source = YamlSource(source.path, _copy(base), dict(source.marks))
+        variant_source = YamlSource(source.path, _copy(base), dict(source.marks), refused=source.refused)
         variant = {}
         for (key, loc, values), index in zip(axes, combo, strict=True):
             set_value(variant_source, loc, _copy(values[index]), source.mark(("matrix", key, index)))

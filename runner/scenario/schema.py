@@ -316,6 +316,8 @@ def _validate(source: YamlSource, variant: dict, limits: ReadLimits) -> tuple[Sc
         problems = [_describe(data, err, to_user) for err in exc.errors()]
     located = []
     for loc, msg in problems:
+        if any(to_user(loc)[: len(refused)] == refused for refused in source.refused):
+            continue  # already reported where it was read (a refused tag)
         mark = source.mark(to_user(loc))
         located.append(((mark.origin, mark.line, mark.column), f"{mark}: {dotted(to_user(loc))}: {msg}"))
     return None, located

@@ -32,7 +32,8 @@ class YamlSource:
     path: Path
     data: object
     marks: dict[Loc, Mark] = field(default_factory=dict)
-    problems: list[str] = field(default_factory=list)  # found while reading; the data skips those values
+    problems: list[str] = field(default_factory=list)  # found while reading
+    refused: set[Loc] = field(default_factory=set)  # values read as None because of a listed problem
 
     def mark(self, loc: Loc) -> Mark:
         """The Mark of the deepest known prefix of `loc`."""
@@ -193,9 +194,6 @@ def _mark(source: YamlSource, node: yaml.Node) -> Mark:
     return Mark(str(source.path), node.start_mark.line + 1, node.start_mark.column + 1)
 
 
-_REFUSED = object()  # a value left out of the data (its problem is listed)
-
-
 class _Builder:
     """Plain data from a node tree, with the Mark of every key path; counts nodes as aliases expand."""
 
@@ -216,12 +214,12 @@ class _Builder:
             self.problems.append(
                 f"{_mark(self.source, node)}: {dotted(loc)}: YAML tag {node.tag!r} is not allowed"
             )
-            return _REFUSED
+            self.source.refused.add(loc)
+            return None
         if isinstance(node, yaml.MappingNode):
             return self._mapping(node, loc)
         if isinstance(node, yaml.SequenceNode):
-            items = [self.build(item, loc + (i,)) for i, item in enumerate(node.value)]
-            return [None if item is _REFUSED else item for item in items]
+            return [self.build(item, loc + (i,)) for i, item in enumerate(node.value)]
         return self.loader.construct_object(node)
 
     def _mapping(self, node: yaml.MappingNode, loc: Loc) -> dict:
@@ -237,9 +235,7 @@ class _Builder:
                 self.problems.append(f"{here}: {dotted(loc + (key,))}: duplicate key")
                 continue
             self.source.marks[loc + (key,)] = here
-            value = self.build(value_node, loc + (key,))
-            if value is not _REFUSED:
-                out[key] = value
+            out[key] = self.build(value_node, loc + (key,))
         return out
 
 

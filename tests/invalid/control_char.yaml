@@ -1,0 +1,3 @@
+name: ctrl
+duration: 5
+path: {type: line}

@@ -1,0 +1,3 @@
+‰PNG
+
+ binary junk

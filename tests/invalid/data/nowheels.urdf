@@ -1,0 +1,1 @@
+<robot name="box"><link name="base"><inertial><mass value="1"/></inertial></link></robot>
