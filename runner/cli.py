@@ -73,6 +73,7 @@ def _parser() -> argparse.ArgumentParser:
     lint.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     for cmd in commands.choices.values():
         if cmd is not render and "paths" in {a.dest for a in cmd._actions}:
+            cmd.add_argument("--strict", action="store_true", help="refuse a scenario that has warnings")
             cmd.add_argument(
                 "--limit", dest="limits", action="append", default=[], type=_read_limit, metavar="NAME=N",
                 help=f"raise a limit on reading files ({', '.join(f.name for f in fields(ReadLimits))})",
@@ -155,10 +156,16 @@ def main(argv: list[str] | None = None) -> int:
         overrides += _video_overrides(args) + (["figures=false"] if args.no_figures else [])
     scenarios, status = [], EXIT_OK
     for path in scenario_files(args.paths):
+        warnings: list[str] = []
         try:
-            variants = load_scenarios(path, overrides, ReadLimits(**dict(args.limits)))
+            variants = load_scenarios(path, overrides, ReadLimits(**dict(args.limits)), warnings)
         except ScenarioError as exc:
             print(exc, file=sys.stderr)
+            status = EXIT_INVALID
+            continue
+        for line in warnings:
+            print(line, file=sys.stderr)
+        if warnings and args.strict:
             status = EXIT_INVALID
             continue
         scenarios += variants

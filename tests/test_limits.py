@@ -412,3 +412,23 @@ def test_the_keys_that_make_a_scenario_are_the_schemas():
 def test_a_file_with_no_scenario_key_is_not_quoted(tmp_path):
     path = write_bytes(tmp_path, b"root:$6$hash:19000:0:99999:7:::\n")
     assert problems(path) == ["s.yaml: not a scenario: none of its keys is a scenario key"]
+
+
+# --- nothing silently ignored: warnings, refused with --strict ----------------------------------------
+
+
+def test_sensor_settings_no_estimator_reads_are_warned_and_refused_with_strict(write_yaml, capsys):
+    path = write_yaml(VALID + "robot: {sensors: {fix: {rate: 2}}, estimator: odometry}\n")
+    warnings = []
+    load_scenarios(path, [], ReadLimits(), warnings)
+    assert [w.replace(f"{path.parent}/", "") for w in warnings] == [
+        "s.yaml:4:19: robot.sensors.fix: warning: estimator 'odometry' does not read it: "
+        "it changes no command"
+    ]
+    assert main(["lint", str(path)]) == 0
+    assert main(["lint", "--strict", str(path)]) == 2
+    assert capsys.readouterr().err.count("warning: estimator 'odometry'") == 2
+    ekf = write_yaml(VALID + "robot: {sensors: {fix: {rate: 2}, gyro: {}}, estimator: ekf}\n", "e.yaml")
+    warnings = []
+    load_scenarios(ekf, [], ReadLimits(), warnings)
+    assert warnings == []

@@ -99,6 +99,29 @@ def physical_problems(scenario, max_file_bytes: int) -> list[tuple[tuple, str]]:
     return out
 
 
+def unused_settings(scenario) -> list[tuple[tuple, str]]:
+    """Sensor settings no estimator of the robot reads: they change the recorded readings only.
+
+    Warnings, not errors: a sensor model can be studied under perfect control (`truth`), and its
+    readings are still in the trace; `runner lint --strict` refuses them.
+    """
+    reads = {"truth": (), "odometry": ("encoders",)}
+    out = []
+    for i, robot in enumerate(scenario.robots):
+        used = reads.get(robot.estimator.type, ("encoders", "gyro", "fix"))
+        for name in ("encoders", "gyro", "fix"):
+            value = getattr(robot.sensors, name)
+            given = value is not None and (
+                name != "encoders" or value != type(value)()
+            )  # encoders: always there
+            if name not in used and given:
+                reader = f"estimator {robot.estimator.type!r}"
+                out.append(
+                    (("robots", i, "sensors", name), f"{reader} does not read it: it changes no command")
+                )
+    return out
+
+
 def _zone_problems(zone, robots, facts) -> list[str]:
     """A zone is checked at control ticks: it must be at least as wide as a tick's travel at top speed.
 

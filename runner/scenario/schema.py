@@ -35,7 +35,7 @@ from runner.core.paths import PATH_KINDS, SpeedProfile
 from runner.core.sensors import SensorsConfig
 from runner.errors import ScenarioError
 from runner.estimation.estimators import ESTIMATORS, TruthConfig
-from runner.scenario.checks import RunLimits, limit_problems, physical_problems
+from runner.scenario.checks import RunLimits, limit_problems, physical_problems, unused_settings
 from runner.scenario.compose import (
     apply_overrides,
     expand_matrix,
@@ -255,20 +255,24 @@ _INTERNAL_KEYS = ("variant",)  # set by the loader, not written by users
 
 
 def load_scenarios(
-    path: str | Path, overrides: list[str] = (), limits: ReadLimits = READ_LIMITS
+    path: str | Path,
+    overrides: list[str] = (),
+    limits: ReadLimits = READ_LIMITS,
+    warnings: list | None = None,
 ) -> list[Scenario]:
     """Read, compose, validate and resolve a scenario file: one Scenario per matrix variant.
 
     Raises ScenarioError listing every problem of every variant, in file order; nothing else escapes
-    for any content of the file (bounded by `limits` and the scenario's own `limits:`).
+    for any content of the file (bounded by `limits` and the scenario's own `limits:`). Settings that
+    are valid but change nothing (checks.unused_settings) are appended to `warnings`, one line each.
     """
     try:
-        return _load(Path(path), list(overrides), limits)
+        return _load(Path(path), list(overrides), limits, [] if warnings is None else warnings)
     except RecursionError:
         raise ScenarioError([f"{path}: nested too deeply to check"]) from None
 
 
-def _load(path: Path, overrides: list[str], limits: ReadLimits) -> list[Scenario]:
+def _load(path: Path, overrides: list[str], limits: ReadLimits, warnings: list) -> list[Scenario]:
     source = load_document(path, limits)
     if not isinstance(source.data, dict):
         raise ScenarioError(source.problems + [f"{source.mark(())}: (top level): must be a mapping of keys"])
@@ -281,8 +285,9 @@ def _load(path: Path, overrides: list[str], limits: ReadLimits) -> list[Scenario
         raise ScenarioError(source.problems + exc.problems) from None
     scenarios, problems = [], []
     for variant, variant_source in variants:
-        scenario, found = _validate(variant_source, variant, limits)
+        scenario, found, unused = _validate(variant_source, variant, limits)
         scenarios.append(scenario)
+        warnings += [text for _, text in sorted(unused) if text not in warnings]
         problems += [p for p in found if p not in problems]
     if source.problems or problems:
         raise ScenarioError(source.problems + [text for _, text in sorted(problems)])
@@ -297,8 +302,9 @@ def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
     return scenarios[0]
 
 
-def _validate(source: YamlSource, variant: dict, limits: ReadLimits) -> tuple[Scenario | None, list]:
-    """Validate one variant; returns the Scenario (or None) and its problems as ((file, line, col), text)."""
+def _validate(source: YamlSource, variant: dict, limits: ReadLimits) -> tuple[Scenario | None, list, list]:
+    """Validate one variant: the Scenario (or None), its problems and warnings, as ((file, line, col), text)
+    pairs."""
     data, to_user = _expand_short_form(source.data)
     data.setdefault("name", source.path.stem)
     data["variant"] = variant
@@ -311,16 +317,24 @@ def _validate(source: YamlSource, variant: dict, limits: ReadLimits) -> tuple[Sc
             "waypoints": _limit(data, "waypoints"),
         }
         scenario = Scenario.model_validate(data, context=context)
-        return scenario.with_colors(), []
+        unused = [
+            (_data_loc(data, loc, keep_last=False), f"warning: {m}") for loc, m in unused_settings(scenario)
+        ]
+        return scenario.with_colors(), [], _located(source, unused, to_user)
     except ValidationError as exc:
         problems = [_describe(data, err, to_user) for err in exc.errors()]
+    return None, _located(source, problems, to_user), []
+
+
+def _located(source: YamlSource, problems: list, to_user) -> list:
+    """((file, line, col), "FILE:LINE:COL: key.path: message") for each (loc, message) of `problems`."""
     located = []
     for loc, msg in problems:
         if any(to_user(loc)[: len(refused)] == refused for refused in source.refused):
             continue  # already reported where it was read (a refused tag)
         mark = source.mark(to_user(loc))
         located.append(((mark.origin, mark.line, mark.column), f"{mark}: {dotted(to_user(loc))}: {msg}"))
-    return None, located
+    return located
 
 
 def _finite(value):
