@@ -432,3 +432,9 @@ def test_sensor_settings_no_estimator_reads_are_warned_and_refused_with_strict(w
     warnings = []
     load_scenarios(ekf, [], ReadLimits(), warnings)
     assert warnings == []
+
+
+def test_waypoints_too_far_apart_for_a_finite_length(write_yaml):
+    far = "[[-1.0e+308, 0], [1.0e+308, 0]]"
+    path = write_yaml(f"name: w\nduration: 2\npath: {{type: waypoints, points: {far}}}\n")
+    assert problems(path) == ["s.yaml:3:1: path: the points are too far apart for a finite path length"]

@@ -280,7 +280,11 @@ class Waypoints(PathBase):
             points = points[:-1]
         if self.closed:
             points = np.vstack([points, points[:1]])
-        steps = np.hypot(*np.diff(points, axis=0).T)
+        with np.errstate(over="ignore", invalid="ignore"):
+            steps = np.hypot(*np.diff(points, axis=0).T)
+            length = float(np.sum(steps))
+        if not math.isfinite(length):
+            raise ValueError("the points are too far apart for a finite path length")
         if np.any(steps < 1e-9):
             raise ValueError("consecutive points must differ")
         object.__setattr__(self, "points", [tuple(p) for p in (points[:-1] if self.closed else points)])
