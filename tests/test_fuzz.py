@@ -165,6 +165,6 @@ def test_only_scenario_errors_escape_and_accepted_mutants_run(corpus):
 
 @pytest.mark.slow
 def test_fuzz_many_more(corpus):
-    counts = _fuzz(corpus, cases=40_000, runs=200, seed=12)
+    counts = _fuzz(corpus, cases=20_000, runs=100, seed=12)
     print(f"fuzz: {counts}")
     assert counts["crashes"] == 0

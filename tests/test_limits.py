@@ -438,3 +438,22 @@ def test_waypoints_too_far_apart_for_a_finite_length(write_yaml):
     far = "[[-1.0e+308, 0], [1.0e+308, 0]]"
     path = write_yaml(f"name: w\nduration: 2\npath: {{type: waypoints, points: {far}}}\n")
     assert problems(path) == ["s.yaml:3:1: path: the points are too far apart for a finite path length"]
+
+
+def test_after_an_open_waypoints_end_heading_error_and_cost_stay_small(write_yaml):
+    """The robot stops on the diagonal path's end; with the reference facing the end tangent (pi/4,
+    not 0) the heading error and J after the end are the tracking residual, not a 0.79 rad jump."""
+    import numpy as np
+
+    import runner
+
+    path = write_yaml(
+        "name: w\nduration: 8\nrobot: {initial_pose: {theta: 0.7854}}\n"
+        "path: {type: waypoints, points: [[0, 0], [0.5, 0.5], [1, 1]], speed: 0.3}\n"
+    )
+    result = runner.run(load_scenario(path))
+    robot = result.trace.robot("robot")
+    after = robot["t"] > 6.0  # the path (1.41 m at 0.3 m/s) ends at 4.7 s
+    assert np.allclose(robot["theta_ref"][after], math.pi / 4, atol=1e-6)
+    assert np.max(np.abs(robot["e3"][after])) < 0.05 and np.max(robot["J"][after]) < 0.01
+    assert result.metrics["robots"]["robot"]["rms_heading_error"] < 0.1
