@@ -257,7 +257,11 @@ def test_an_alias_bomb_stops_at_the_node_limit(tmp_path):
 
 def test_nesting_depth_is_capped_before_python_recursion(tmp_path):
     assert problems(write_bytes(tmp_path, b"a: " + b"[" * 600 + b"]" * 600)) == [
-        "s.yaml:1:67: nested deeper than the limit of 64 levels (raise it with --limit yaml_depth=N)"
+        "s.yaml:1:68: nested deeper than the limit of 64 levels (raise it with --limit yaml_depth=N)"
+    ]
+    block = "".join(f"{' ' * i}k{i}:\n" for i in range(70)).encode()  # indentation, not brackets
+    assert problems(write_bytes(tmp_path, block)) == [
+        "s.yaml:64:64: nested deeper than the limit of 64 levels (raise it with --limit yaml_depth=N)"
     ]
     deep = write_bytes(tmp_path, b"a: " + b"[" * 70 + b"]" * 70 + b"\n" + VALID.encode())
     assert problems(deep, limits=ReadLimits(yaml_depth=100)) == ["s.yaml:1:1: a: unknown key (allowed: " + (

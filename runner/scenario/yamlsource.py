@@ -130,6 +130,49 @@ class _Loader(yaml.SafeLoader):
             self.depth -= 1
 
 
+def _check_flow_depth(text: str, max_depth: int) -> None:
+    """Refuse `[`/`{` nested deeper than `max_depth` before PyYAML scans them (quadratic in the depth).
+
+    A linear pass that skips quoted scalars and comments; block nesting is checked while composing.
+    """
+    depth, quote, comment, line, column = 0, None, False, 0, 0
+    previous = " "
+    for char in text:
+        column += 1
+        if char == "\n":
+            line, column, comment = line + 1, 0, False
+        elif comment:
+            pass
+        elif quote:
+            quote = None if char == quote else quote
+        elif char in "'\"" and (previous in " \t[{,:" or column == 1):
+            quote = char
+        elif char == "#" and previous in " \t":
+            comment = True
+        elif char in "[{":
+            depth += 1
+            if depth > max_depth:
+                raise _TooDeep(yaml.Mark("", 0, line, column - 1, None, None))
+        elif char in "]}":
+            depth = max(0, depth - 1)
+        previous = char
+
+
+def _expanded_size(node: yaml.Node, memo: dict) -> int:
+    """How many values `node` becomes once its aliases are expanded (each distinct node counted once)."""
+    key = id(node)
+    if key not in memo:
+        memo[key] = 0  # a recursive alias counts once (PyYAML refuses those anyway)
+        if isinstance(node, yaml.MappingNode):
+            size = 1 + sum(_expanded_size(k, memo) + _expanded_size(v, memo) for k, v in node.value)
+        elif isinstance(node, yaml.SequenceNode):
+            size = 1 + sum(_expanded_size(item, memo) for item in node.value)
+        else:
+            size = 1
+        memo[key] = size
+    return memo[key]
+
+
 class _TooDeep(Exception):
     def __init__(self, mark):
         self.mark = mark
@@ -156,10 +199,16 @@ def parse_yaml(text: str, path: Path, limits: ReadLimits = READ_LIMITS, empty=No
     source = YamlSource(path, None)
     loader = None
     try:
+        _check_flow_depth(text, limits.yaml_depth)
         loader = _Loader(text)
         loader.max_depth = limits.yaml_depth
         root = loader.get_single_node()
-        builder = _Builder(loader, source, limits.yaml_nodes)
+        if root is not None and _expanded_size(root, {}) > limits.yaml_nodes:
+            raise ScenarioError(
+                [f"{_mark(source, root)}: more than the limit of {limits.yaml_nodes} YAML values once "
+                 f"aliases are expanded (raise it with --limit yaml_nodes=N)"]
+            )  # fmt: skip
+        builder = _Builder(loader, source)
         source.data = empty if root is None else builder.build(root, ())
     except _TooDeep as exc:
         where = f"{_shown(path)}:{exc.mark.line + 1}:{exc.mark.column + 1}"
@@ -195,20 +244,13 @@ def _mark(source: YamlSource, node: yaml.Node) -> Mark:
 
 
 class _Builder:
-    """Plain data from a node tree, with the Mark of every key path; counts nodes as aliases expand."""
+    """Plain data from a node tree (its expanded size already checked), with the Mark of every key path."""
 
-    def __init__(self, loader: yaml.SafeLoader, source: YamlSource, max_nodes: int):
-        self.loader, self.source, self.left = loader, source, max_nodes
-        self.max_nodes = max_nodes
+    def __init__(self, loader: yaml.SafeLoader, source: YamlSource):
+        self.loader, self.source = loader, source
         self.problems: list[str] = []
 
     def build(self, node: yaml.Node, loc: Loc):
-        self.left -= 1
-        if self.left < 0:
-            raise ScenarioError(
-                [f"{_mark(self.source, node)}: {dotted(loc)}: more than the limit of {self.max_nodes} "
-                 f"YAML values once aliases are expanded (raise it with --limit yaml_nodes=N)"]
-            )  # fmt: skip
         self.source.marks.setdefault(loc, _mark(self.source, node))
         if node.tag not in _TAGS:
             self.problems.append(
