@@ -24,8 +24,8 @@ class RunLimits(Strict):
     waypoints: PositiveInt = Field(10_000, description="points of one waypoints path")
 
 
-def limit_problems(scenario, seeds: int | None = None) -> list[tuple[tuple, str]]:
-    """The limits of `scenario.limits` it exceeds."""
+def limit_problems(scenario) -> list[tuple[tuple, str]]:
+    """The limits of `scenario.limits` it exceeds (`waypoints` is checked by the path, before its spline)."""
     from runner.trace.record import COLUMNS  # numpy only; numpy is loaded by the paths already
 
     limits, out = scenario.limits, []
@@ -45,10 +45,6 @@ def limit_problems(scenario, seeds: int | None = None) -> list[tuple[tuple, str]
     megabytes = ticks * len(COLUMNS) * _VALUE_BYTES / 1e6
     if megabytes > limits.trace_mb:
         over(("duration",), "the trace's estimated memory (MB)", megabytes, "trace_mb")
-    for i, robot in enumerate(scenario.robots):
-        points = getattr(robot.path, "points", None)
-        if points is not None and len(points) > limits.waypoints:
-            over(("robots", i, "path"), "the number of waypoints", len(points), "waypoints")
     return out
 
 
