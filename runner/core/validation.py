@@ -78,7 +78,7 @@ def number_problems(annotation, value, loc: Loc = (), top_parsed: bool = False) 
 @functools.cache
 def _adapter(cls, name: str) -> TypeAdapter:
     field = cls.model_fields[name]
-    return TypeAdapter(Annotated[(field.annotation, *field.metadata)] if field.metadata else field.annotation)
+    return TypeAdapter(Annotated[field.annotation, field])  # the FieldInfo carries bounds and discriminator
 
 
 def partial_model_problems(cls, data: dict, errors: list[dict], context: Any) -> list[str]:
