@@ -83,7 +83,7 @@ def test_waypoints_spline_passes_through_its_points_at_constant_speed(tmp_path):
 
 def test_closed_waypoints_loop_smoothly():
     path = Waypoints(points=[(0, 0), (1, 0), (1, 1), (0, 1)], speed=0.3, closed=True)
-    lap = path._length / 0.3
+    lap = path.length / 0.3
     start, end = path.reference(0.0), path.reference(lap - 1e-6)
     assert (end.x, end.y, end.theta, end.w) == pytest.approx(
         (start.x, start.y, start.theta, start.w), abs=1e-4

@@ -117,6 +117,11 @@ class PathBase(Strict):
         """The direction the reference faces where the path itself stands still (its speed is 0)."""
         return 0.0, 0.0
 
+    def start_for_lint(self) -> tuple[tuple[float, ...], float]:
+        """Values at t = 0 that must be finite (pose, feed-forward), and the start speed, m/s; cheap."""
+        start = self.reference(0.0)
+        return (start.x, start.y, start.v, start.w), self.start_speed()
+
     def start_speed(self) -> float:
         """The path's own speed at its start, m/s (what a ramp accelerates to)."""
         _, _, dx, dy, _, _ = self.local(0.0)
@@ -257,9 +262,7 @@ class Waypoints(PathBase):
     _length: float = PrivateAttr()
 
     @model_validator(mode="after")
-    def _build_spline(self, info: ValidationInfo) -> Waypoints:
-        from scipy.interpolate import CubicSpline  # scipy loads in ~0.5 s: only for waypoint paths
-
+    def _check_points(self, info: ValidationInfo) -> Waypoints:
         if (self.points is None) == (self.file is None):
             raise ValueError("give points or file")
         context = info.context or {}
@@ -288,6 +291,14 @@ class Waypoints(PathBase):
         if np.any(steps < 1e-9):
             raise ValueError("consecutive points must differ")
         object.__setattr__(self, "points", [tuple(p) for p in (points[:-1] if self.closed else points)])
+        self._spline = None  # fitted on first use: lint needs no scipy (~0.5 s to import)
+        return self
+
+    def _fit(self) -> None:
+        from scipy.interpolate import CubicSpline
+
+        points = np.array(self.points + self.points[:1] if self.closed else self.points, dtype=float)
+        steps = np.hypot(*np.diff(points, axis=0).T)
         bc = "periodic" if self.closed else "natural"
         knots = np.concatenate([[0.0], np.cumsum(steps)])
         spline = CubicSpline(knots, points, bc_type=bc)
@@ -298,16 +309,29 @@ class Waypoints(PathBase):
         samples = spline(fine)
         if self.closed:
             samples[-1] = samples[0]
-        self._spline = CubicSpline(arc, samples, bc_type=bc)
         self._length = float(arc[-1])
-        return self
+        self._spline = CubicSpline(arc, samples, bc_type=bc)
+
+    @property
+    def length(self) -> float:
+        """Arc length of the path (one lap when closed), m."""
+        if self._spline is None:
+            self._fit()
+        return self._length
+
+    def start_for_lint(self) -> tuple[tuple[float, ...], float]:
+        return self.points[0], self.speed  # finite (checked), and the speed along the arc
 
     def resting_direction(self, tau: float) -> tuple[float, float]:
         """Past the end of an open path: its end tangent, so the heading holds instead of snapping to 0."""
+        if self._spline is None:
+            self._fit()
         tx, ty = self._spline(self._length, 1).tolist()
         return tx, ty
 
     def local(self, t):
+        if self._spline is None:
+            self._fit()
         s = self.speed * t
         if self.closed:
             s %= self._length

@@ -135,11 +135,10 @@ class RobotSpec(Strict):
     @model_validator(mode="after")
     def _profile_fits_the_path(self) -> RobotSpec:
         try:
-            start = self.path.reference(0.0, self.speed_profile)
-            speed = self.path.start_speed()
+            start, speed = self.path.start_for_lint()
         except (OverflowError, ZeroDivisionError, ValueError):
-            start, speed = None, math.inf
-        if start is None or not all(map(math.isfinite, (start.x, start.y, start.v, start.w, speed))):
+            start, speed = (), math.inf
+        if not all(map(math.isfinite, (*start, speed))):
             raise ValueError("path: its values are too large to compute a finite reference")
         problem = self.speed_profile.check(speed)
         if problem:
