@@ -259,6 +259,10 @@ def test_nesting_depth_is_capped_before_python_recursion(tmp_path):
     assert problems(write_bytes(tmp_path, b"a: " + b"[" * 600 + b"]" * 600)) == [
         "s.yaml:1:68: nested deeper than the limit of 64 levels (raise it with --limit yaml_depth=N)"
     ]
+    plain = write_bytes(tmp_path, b"name: a" + b"[" * 100 + b"\nduration: 2\npath: {type: line}\n", "p.yaml")
+    assert problems(plain)[0].startswith(
+        "p.yaml:1:1: name: may only hold letters"
+    )  # a plain scalar, not flow
     block = "".join(f"{' ' * i}k{i}:\n" for i in range(70)).encode()  # indentation, not brackets
     assert problems(write_bytes(tmp_path, block)) == [
         "s.yaml:64:64: nested deeper than the limit of 64 levels (raise it with --limit yaml_depth=N)"

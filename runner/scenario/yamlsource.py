@@ -133,28 +133,38 @@ class _Loader(yaml.SafeLoader):
 def _check_flow_depth(text: str, max_depth: int) -> None:
     """Refuse `[`/`{` nested deeper than `max_depth` before PyYAML scans them (quadratic in the depth).
 
-    A linear pass that skips quoted scalars and comments; block nesting is checked while composing.
+    A linear pass: a bracket or quote counts only where a value can start (at a line's start, after
+    `: `, `- `, `? `, `,` or another bracket), so `name: a[b` stays a plain scalar; quoted scalars and
+    comments are skipped. Block nesting is checked while composing.
     """
     depth, quote, comment, line, column = 0, None, False, 0, 0
-    previous = " "
+    previous, last = "\n", None  # the character before; the last one on this line that is not blank
     for char in text:
         column += 1
+        after_blank = previous in " \t\n"
+        starts_value = (after_blank and last in (None, ":", "-", "?")) or (
+            depth > 0 and (previous in "[{," or (after_blank and last in ",[{:"))
+        )
         if char == "\n":
-            line, column, comment = line + 1, 0, False
-        elif comment:
+            line, column, comment, last = line + 1, 0, False, None
+            previous = char
+            continue
+        if comment:
             pass
         elif quote:
             quote = None if char == quote else quote
-        elif char in "'\"" and (previous in " \t[{,:" or column == 1):
+        elif char in "'\"" and starts_value:
             quote = char
-        elif char == "#" and previous in " \t":
+        elif char == "#" and previous in " \t\n":
             comment = True
-        elif char in "[{":
+        elif char in "[{" and (starts_value or depth):
             depth += 1
             if depth > max_depth:
                 raise _TooDeep(yaml.Mark("", 0, line, column - 1, None, None))
-        elif char in "]}":
-            depth = max(0, depth - 1)
+        elif char in "]}" and depth:
+            depth -= 1
+        if char not in " \t":
+            last = char
         previous = char
 
 
