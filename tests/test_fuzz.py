@@ -157,7 +157,7 @@ def _run_briefly(corpus, raw: bytes) -> int:
 
 def test_only_scenario_errors_escape_and_accepted_mutants_run(corpus):
     start = time.perf_counter()
-    counts = _fuzz(corpus, cases=2000, runs=5, seed=11)
+    counts = _fuzz(corpus, cases=3000, runs=5, seed=11)
     print(f"fuzz: {counts} in {time.perf_counter() - start:.1f} s")
     assert counts["crashes"] == 0
     assert counts["accepted"] > 50 and counts["refused"] > 1000  # the mutations reach both sides
