@@ -73,7 +73,8 @@ def test_a_moved_results_folder_renders_and_names_no_machine_path(tmp_path, monk
 
     files = list(stored_bytes(moved))
     names = {Path(name).name for name, _ in files}
-    assert {"metrics.json", "run.json", "timeseries.csv", "trajectory.png", "port.overview.64x48.mp4"} <= names
+    rendered = "port.overview.64x48.mp4"
+    assert {"metrics.json", "run.json", "timeseries.csv", "trajectory.png", rendered} <= names
     for machine_path in {str(tmp_path), str(tmp_path.resolve()), str(REPO), str(REPO.resolve())}:
         leaks = [name for name, content in files if machine_path.encode() in content]
         assert leaks == [], f"{machine_path} appears in {leaks}"

@@ -31,7 +31,7 @@ class ControllerConfig(Strict):
         description="dJ/dt of eq 22: (J(k) - J(k-1)) / Ts, or eq 22 with the reference's velocity and "
         "the robot's realised over the last period (not the command: see README)",
     )
-    Ts: PositiveFloat = Field(0.1, description="control period, s")
+    Ts: PositiveFloat = Field(0.1, validate_default=True, description="control period, s")
 
     @field_validator("Ts")
     @classmethod

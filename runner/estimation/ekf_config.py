@@ -10,7 +10,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
+
+from runner.core.config import Strict
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,10 +90,8 @@ def _override(description: str, strictly_positive: bool = False) -> Any:
     return Field(None, **bound, description=f"{description}; null: the sensor settings' value")
 
 
-class EkfConfig(BaseModel):
+class EkfConfig(Strict):
     """The EKF's options as a scenario's `estimator:` block gives them."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     estimate_gyro_bias: bool = Field(False, description="augment the state with the gyro bias, rad/s")
     estimate_wheel_scale: bool = Field(
@@ -104,11 +104,11 @@ class EkfConfig(BaseModel):
     )
     initial_position_std: float = Field(
         1e-4,
-        ge=0.0,
+        gt=0.0,
         description="std of the initial x and y, m (the simulator starts at initial_pose exactly)",
     )
     initial_heading_std: float = Field(
-        1e-4, ge=0.0, description="std of the initial heading, rad (the simulator starts at it exactly)"
+        1e-4, gt=0.0, description="std of the initial heading, rad (the simulator starts at it exactly)"
     )
     wheel_travel_std: float | None = _override("per-wheel travel std per encoder reading, m")
     wheel_slip_std: float | None = _override("per-wheel relative travel std per reading (fraction of travel)")

@@ -15,38 +15,87 @@ import itertools
 import re
 from pathlib import Path
 
-import yaml
-
 from runner.errors import ScenarioError
-from runner.scenario.yamlsource import Loc, Mark, YamlSource, dotted, parse_dotted, read_yaml
+from runner.scenario.yamlsource import (
+    READ_LIMITS,
+    Loc,
+    Mark,
+    ReadLimits,
+    YamlSource,
+    dotted,
+    parse_dotted,
+    parse_yaml,
+    path_problem,
+    read_yaml,
+)
 
 _UNSAFE_NAME = re.compile(r"[^A-Za-z0-9_.=-]+")
 
 
-def load_document(path: Path, _chain: tuple[Path, ...] = ()) -> YamlSource:
-    """Read `path` and everything it extends, merged into one YamlSource."""
+def load_document(path: Path, limits: ReadLimits = READ_LIMITS, _chain: tuple[Path, ...] = ()) -> YamlSource:
+    """Read `path` and everything it extends, merged into one YamlSource.
+
+    Every base is read even when another fails, so their problems are reported together. A base is a
+    `.yaml`/`.yml` file holding a mapping; errors never quote a file that is not one.
+    """
     path = Path(path)
-    source = read_yaml(path)
+    source = read_yaml(path, limits)
     data = source.data
     if not isinstance(data, dict) or "extends" not in data:
         return source
-    bases = data["extends"] if isinstance(data["extends"], list) else [data["extends"]]
-    merged = YamlSource(path, {}, {})
+    problems = list(source.problems)
+    listed = isinstance(data["extends"], list)
+    bases = data["extends"] if listed else [data["extends"]]
+    merged, failed = YamlSource(path, {}, {}), False
     for i, base in enumerate(bases):
-        loc = ("extends", i) if isinstance(data["extends"], list) else ("extends",)
-        if not isinstance(base, str):
-            raise ScenarioError([f"{source.mark(loc)}: {dotted(loc)}: must be a file name (got {base!r})"])
-        base_path = (path.parent / base).resolve()
-        if base_path in _chain or base_path == path.resolve():
-            raise ScenarioError([f"{source.mark(loc)}: {dotted(loc)}: extends itself through {base}"])
-        if not base_path.is_file():
-            raise ScenarioError([f"{source.mark(loc)}: {dotted(loc)}: no such file {str(base_path)!r}"])
-        base_source = load_document(base_path, _chain + (path.resolve(),))
+        loc = ("extends", i) if listed else ("extends",)
+        try:
+            base_source = _read_base(source, loc, base, limits, _chain + (path.resolve(),))
+        except ScenarioError as exc:
+            problems += [p for p in exc.problems if p not in problems]
+            failed = True
+            continue
+        problems += [p for p in base_source.problems if p not in problems]
+        merged.refused |= base_source.refused
         _merge_into(merged, base_source.data, base_source.marks, ())
+    if failed:  # validating without a base would only add noise (its keys would be missing)
+        raise ScenarioError(problems)
+    merged.problems, merged.refused = problems, merged.refused | source.refused
     own = {key: value for key, value in data.items() if key != "extends"}
     own_marks = {loc: mark for loc, mark in source.marks.items() if loc[:1] != ("extends",)}
     _merge_into(merged, own, own_marks, ())
     return merged
+
+
+def _read_base(source: YamlSource, loc: Loc, base, limits: ReadLimits, chain: tuple[Path, ...]) -> YamlSource:
+    where = f"{source.mark(loc)}: {dotted(loc)}"
+    if not isinstance(base, str) or not base:
+        raise ScenarioError([f"{where}: must be a file name (got {base!r})"])
+    problem = path_problem(source.path.parent / base)
+    if problem:
+        raise ScenarioError([f"{where}: {problem}"])
+    base_path = (source.path.parent / base).resolve()
+    if base_path.suffix not in (".yaml", ".yml"):
+        raise ScenarioError([f"{where}: a base must be a .yaml or .yml file"])
+    if base_path in chain:
+        raise ScenarioError([f"{where}: extends itself through {base}"])
+    base_source = load_document(base_path, limits, chain)
+    if not looks_like_a_scenario(base_source.data):
+        raise ScenarioError([f"{where}: {base} does not hold a mapping of scenario keys"])
+    return base_source
+
+
+def looks_like_a_scenario(data) -> bool:
+    """A mapping with at least one scenario key: only then may errors quote what the file holds."""
+    return isinstance(data, dict) and (not data or any(key in SCENARIO_KEYS for key in data))
+
+
+#: Every top-level key a scenario (or a base) may have, the short form's included.
+SCENARIO_KEYS = frozenset({
+    "name", "seed", "duration", "physics_hz", "robots", "disturbances", "metrics", "guards", "criteria",
+    "tolerances", "seeds", "video", "figures", "group", "limits", "robot", "path", "controller", "extends",
+    "matrix",
+})  # fmt: skip
 
 
 def _merge_into(target: YamlSource, data: dict, marks: dict[Loc, Mark], loc: Loc) -> None:
@@ -95,10 +144,13 @@ def _as_written(data, loc: Loc) -> Loc:
     return loc
 
 
-def apply_overrides(source: YamlSource, assignments: list[str], address=_as_written) -> None:
+def apply_overrides(
+    source: YamlSource, assignments: list[str], address=_as_written, limits: ReadLimits = READ_LIMITS
+) -> None:
     """Apply `--set key.path=value` assignments (values in YAML syntax) in order.
 
     `address(data, loc)` maps a key path to the one to set (the short form's robot has three names).
+    Each problem is one line that names the `--set` (never a file line).
     """
     for assignment in assignments:
         key, sep, text = assignment.partition("=")
@@ -106,9 +158,13 @@ def apply_overrides(source: YamlSource, assignments: list[str], address=_as_writ
         try:
             if not sep:
                 raise ValueError("expected key.path=value")
-            loc, value = parse_dotted(key.strip()), yaml.safe_load(text)
-        except (ValueError, yaml.YAMLError) as exc:
+            loc = parse_dotted(key.strip())
+        except ValueError as exc:
             raise ScenarioError([f"{mark}: {exc}"]) from None
+        parsed = parse_yaml(text, Path(str(mark)), limits)
+        if parsed.problems:
+            raise ScenarioError(parsed.problems[:1])
+        value = parsed.data
         set_value(source, address(source.data, loc), value, mark)
 
 
@@ -139,7 +195,7 @@ def expand_matrix(source: YamlSource, address=_as_written) -> list[tuple[dict, Y
     base = {k: v for k, v in data.items() if k != "matrix"}
     variants = []
     for combo in itertools.product(*(range(len(values)) for _, _, values in axes)):
-        variant_source = YamlSource(source.path, _copy(base), dict(source.marks))
+        variant_source = YamlSource(source.path, _copy(base), dict(source.marks), refused=source.refused)
         variant = {}
         for (key, loc, values), index in zip(axes, combo, strict=True):
             mark = source.mark(("matrix", key, index))

@@ -11,11 +11,20 @@ from __future__ import annotations
 
 import difflib
 import functools
+import math
 import re
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BeforeValidator, Field, PositiveFloat, ValidationError, field_validator, model_validator
+from pydantic import (
+    BeforeValidator,
+    Field,
+    PositiveFloat,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from runner.analysis.criteria import Criterion
 from runner.analysis.registry import CHECKABLE_METRICS, ROBOT_METRICS, Tolerance
@@ -26,11 +35,17 @@ from runner.core.paths import PATH_KINDS, SpeedProfile
 from runner.core.sensors import SensorsConfig
 from runner.errors import ScenarioError
 from runner.estimation.estimators import ESTIMATORS, TruthConfig
-from runner.scenario.compose import apply_overrides, expand_matrix, load_document
+from runner.scenario.checks import RunLimits, limit_problems, physical_problems, unused_settings
+from runner.scenario.compose import (
+    apply_overrides,
+    expand_matrix,
+    load_document,
+    looks_like_a_scenario,
+)
 from runner.scenario.disturbances import DISTURBANCE_KINDS
 from runner.scenario.placement import key_places, misplaced
 from runner.scenario.video_config import VideoConfig
-from runner.scenario.yamlsource import Loc, YamlSource, dotted
+from runner.scenario.yamlsource import READ_LIMITS, Loc, ReadLimits, YamlSource, dotted, path_problem
 
 #: Names of scenarios, groups and robots: a folder name of its own (no separators, not hidden, no
 #: `.` or `..`), at most NAME_LENGTH characters.
@@ -109,8 +124,9 @@ class RobotSpec(Strict):
     @field_validator("urdf")
     @classmethod
     def _urdf_exists(cls, urdf: str) -> str:
-        if not Path(urdf).is_file():
-            raise ValueError(f"no such file {urdf!r}")
+        problem = path_problem(urdf)
+        if problem:
+            raise ValueError(problem)
         return urdf
 
     @field_validator("color")
@@ -132,9 +148,13 @@ class RobotSpec(Strict):
 
     @model_validator(mode="after")
     def _profile_fits_the_path(self) -> RobotSpec:
-        if self.speed_profile.stop_at is None:
-            return self  # nothing to fit; a waypoint path's speed would need its spline (scipy)
-        problem = self.speed_profile.check(self.path.start_speed())
+        try:
+            start, speed = self.path.start_for_lint()
+        except (OverflowError, ZeroDivisionError, ValueError):
+            start, speed = (), math.inf
+        if not all(map(math.isfinite, (*start, speed))):
+            raise ValueError("path: its values are too large to compute a finite reference")
+        problem = self.speed_profile.check(speed)
         if problem:
             raise ValueError(f"speed_profile: {problem}")
         return self
@@ -184,12 +204,38 @@ class Scenario(Strict):
         description="variants sharing a group get comparison figures; default: a matrix's variants",
     )
     variant: dict[str, Any] = Field(default_factory=dict, description="set by matrix: this variant's values")
+    limits: RunLimits = Field(RunLimits(), description="what this scenario may cost (see README, Errors)")
+
+    @field_validator("robots", mode="wrap")
+    @classmethod
+    def _unique_robot_names(cls, robots, handler):
+        """Duplicate names are found in the raw items, so errors inside the robots do not hide them."""
+        try:
+            out, errors = handler(robots), []
+        except ValidationError as exc:
+            out, errors = None, [_raisable(e) for e in exc.errors()]
+        if isinstance(robots, list):
+            names = [r.get("name", "robot") if isinstance(r, dict) else None for r in robots]
+            errors += [
+                _value_error((i, "name") if "name" in robots[i] else (i,), f"another robot is named {name!r}")
+                for i, name in enumerate(names)
+                if name is not None and names.index(name) != i
+            ]
+        if errors:
+            raise ValidationError.from_exception_data("robots", errors)
+        return out
 
     @model_validator(mode="after")
-    def _unique_robot_names(self) -> Scenario:
-        names = [r.name for r in self.robots]
-        if len(set(names)) != len(names):
-            raise ValueError(f"robot names must be unique (got {names})")
+    def _runs_as_written(self, info: ValidationInfo) -> Scenario:
+        """Limits, durations, URDFs, masses, zones, camera target and sensors: checked before a run."""
+        context = info.context or {}
+        problems = limit_problems(self) + physical_problems(
+            self, context.get("file_bytes", READ_LIMITS.file_bytes)
+        )
+        if problems:
+            raise ValidationError.from_exception_data(
+                "Scenario", [_value_error(loc, m) for loc, m in problems]
+            )
         return self
 
     def steps_per_tick(self, robot: RobotSpec) -> int:
@@ -210,6 +256,15 @@ class Scenario(Strict):
         return self.model_copy(update={"robots": robots})
 
 
+def _value_error(loc: tuple, message: str) -> dict:
+    return {"type": "value_error", "loc": loc, "input": None, "ctx": {"error": ValueError(message)}}
+
+
+def _raisable(error: dict) -> dict:
+    out = {"type": error["type"], "loc": error["loc"], "input": error.get("input")}
+    return {**out, "ctx": error["ctx"]} if error.get("ctx") else out
+
+
 #: The robot keys a one-robot file may write at the top level: all but those a scenario has itself
 #: (`name`, `criteria`: at the top level they are the scenario's, which covers its one robot).
 ROBOT_KEYS_AT_TOP = tuple(key for key in RobotSpec.model_fields if key not in Scenario.model_fields)
@@ -217,22 +272,43 @@ _SHORT_FORM = ("robot", *ROBOT_KEYS_AT_TOP)
 _INTERNAL_KEYS = ("variant",)  # set by the loader, not written by users
 
 
-def load_scenarios(path: str | Path, overrides: list[str] = ()) -> list[Scenario]:
+def load_scenarios(
+    path: str | Path,
+    overrides: list[str] = (),
+    limits: ReadLimits = READ_LIMITS,
+    warnings: list | None = None,
+) -> list[Scenario]:
     """Read, compose, validate and resolve a scenario file: one Scenario per matrix variant.
 
-    Raises ScenarioError listing every problem of every variant, in file order.
+    Raises ScenarioError listing every problem of every variant, in file order; nothing else escapes
+    for any content of the file (bounded by `limits` and the scenario's own `limits:`). Settings that
+    are valid but change nothing (checks.unused_settings) are appended to `warnings`, one line each.
     """
-    source = load_document(Path(path))
+    try:
+        return _load(Path(path), list(overrides), limits, [] if warnings is None else warnings)
+    except RecursionError:
+        raise ScenarioError([f"{path}: nested too deeply to check"]) from None
+
+
+def _load(path: Path, overrides: list[str], limits: ReadLimits, warnings: list) -> list[Scenario]:
+    source = load_document(path, limits)
     if not isinstance(source.data, dict):
-        raise ScenarioError([f"{source.mark(())}: (top level): must be a mapping of keys"])
-    apply_overrides(source, list(overrides), _robot_address)
+        raise ScenarioError(source.problems + [f"{source.mark(())}: (top level): must be a mapping of keys"])
+    if not looks_like_a_scenario(source.data):
+        raise ScenarioError([f"{path}: not a scenario: none of its keys is a scenario key"])
+    try:
+        apply_overrides(source, list(overrides), _robot_address, limits)
+        variants = expand_matrix(source, _robot_address)
+    except ScenarioError as exc:
+        raise ScenarioError(source.problems + exc.problems) from None
     scenarios, problems = [], []
-    for variant, variant_source in expand_matrix(source, _robot_address):
-        scenario, found = _validate(variant_source, variant)
+    for variant, variant_source in variants:
+        scenario, found, unused = _validate(variant_source, variant, limits)
         scenarios.append(scenario)
+        warnings += [text for _, text in sorted(unused) if text not in warnings]
         problems += [p for p in found if p not in problems]
-    if problems:
-        raise ScenarioError([text for _, text in sorted(problems)])
+    if source.problems or problems:
+        raise ScenarioError(source.problems + [text for _, text in sorted(problems)])
     return scenarios
 
 
@@ -244,23 +320,56 @@ def load_scenario(path: str | Path, overrides: list[str] = ()) -> Scenario:
     return scenarios[0]
 
 
-def _validate(source: YamlSource, variant: dict) -> tuple[Scenario | None, list]:
-    """Validate one variant; returns the Scenario (or None) and its problems as ((file, line, col), text)."""
+def _validate(source: YamlSource, variant: dict, limits: ReadLimits) -> tuple[Scenario | None, list, list]:
+    """Validate one variant: the Scenario (or None), its problems and warnings, as ((file, line, col), text)
+    pairs."""
     data, to_user = _expand_short_form(source.data)
     data.setdefault("name", source.path.stem)
     data["variant"] = variant
     _resolve_files(data, source, to_user, ())
     try:
-        context = {"physics_hz": data.get("physics_hz", PHYSICS_HZ), "robot_names": _robot_names(data)}
+        context = {
+            "physics_hz": _finite(data.get("physics_hz", PHYSICS_HZ)),
+            "robot_names": _robot_names(data),
+            "file_bytes": limits.file_bytes,
+            "waypoints": _limit(data, "waypoints"),
+        }
         scenario = Scenario.model_validate(data, context=context)
-        return scenario.with_colors(), []
+        unused = [
+            (_data_loc(data, loc, keep_last=False), f"warning: {m}") for loc, m in unused_settings(scenario)
+        ]
+        return scenario.with_colors(), [], _located(source, unused, to_user)
     except ValidationError as exc:
         problems = [_describe(data, err, to_user) for err in exc.errors()]
+    return None, _located(source, problems, to_user), []
+
+
+def _located(source: YamlSource, problems: list, to_user) -> list:
+    """((file, line, col), "FILE:LINE:COL: key.path: message") for each (loc, message) of `problems`."""
     located = []
     for loc, msg in problems:
+        if any(to_user(loc)[: len(refused)] == refused for refused in source.refused):
+            continue  # already reported where it was read (a refused tag)
         mark = source.mark(to_user(loc))
         located.append(((mark.origin, mark.line, mark.column), f"{mark}: {dotted(to_user(loc))}: {msg}"))
-    return None, located
+    return located
+
+
+def _finite(value):
+    """A number for the validation context, or None (the field's own error reports it)."""
+    ok = (
+        isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
+    )
+    return value if ok else None
+
+
+def _limit(data: dict, name: str) -> int:
+    """One of the scenario's `limits:` as written if valid, else its default."""
+    given = data.get("limits")
+    try:
+        return getattr(RunLimits.model_validate(given if isinstance(given, dict) else {}), name)
+    except ValidationError:
+        return getattr(RunLimits(), name)
 
 
 def _robot_names(data: dict) -> list[str] | None:
@@ -276,7 +385,7 @@ def _resolve_files(node, source: YamlSource, to_user, loc: Loc) -> None:
     items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
     for key, value in list(items):
         here = loc + (key,)
-        if key in FILE_KEYS and isinstance(value, str):
+        if key in FILE_KEYS and isinstance(value, str) and not ("\x00" in value or len(value) > 4096):
             origin = Path(source.mark(to_user(here)).origin)
             base = origin.parent if origin.is_file() else Path.cwd()
             node[key] = str((base / value).resolve())
