@@ -254,7 +254,7 @@ def test_two_runs_writing_one_folder_are_refused_before_anything_runs(suite, tmp
         (suite / "z.yaml").write_text(SCENARIO.format(name="a"))
         expected = [str(suite / "z.yaml"), str(suite / "a.yaml"), "would both write a/"]
     elif twin == "matrix":
-        (suite / "z.yaml").write_text(SCENARIO.format(name="m") + 'matrix: {controller.mu: [0.1, "0.1"]}\n')
+        (suite / "z.yaml").write_text(SCENARIO.format(name="m") + 'matrix: {controller.mu: [0.1, 0.1]}\n')
         expected = [str(suite / "z.yaml"), "would both write m__mu=0.1/"]
     else:
         (suite / "z.yaml").write_text(SCENARIO.format(name="b__seed=1"))
