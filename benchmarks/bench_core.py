@@ -114,7 +114,8 @@ def main() -> None:
           f"{steps} robot-steps, {args.repeats} repeats (medians)")  # fmt: skip
     print(f"  bare PyBullet floor: {f * 1e3:8.1f} ms  ({f / steps * 1e6:.1f} us per robot-step)")
     print(f"  runner (no video):   {r * 1e3:8.1f} ms  ({r / steps * 1e6:.1f} us per robot-step)")
-    print(f"  ratio runner/floor:  {r / f:.3f}   (target <= 1.1)")
+    paired = statistics.median(b / a for a, b in zip(floor, full, strict=True))
+    print(f"  ratio runner/floor:  {r / f:.3f}   (target <= 1.1); median of the paired ratios {paired:.3f}")
     print(f"  the floor drove the runner's motion bit for bit: {'yes' if same else 'NO'}")
 
 
