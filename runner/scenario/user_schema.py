@@ -27,13 +27,12 @@ _INTERNAL = ("variant",)  # set by the loader
 @functools.cache
 def user_schema() -> dict:
     """The schema of a scenario file as written (cached: do not modify it)."""
-    resolved = Scenario.model_json_schema()
-    defs = resolved.pop("$defs")
+    top = Scenario.model_json_schema()  # the resolved form
+    defs = top.pop("$defs")
     _accept_shorthands(defs)
-    _require_tags([resolved, *defs.values()], defs)
-    _draft7_tuples([resolved, defs])
+    _require_tags([top, *defs.values()], defs)
+    _draft7_tuples([top, defs])
     robot = defs["RobotSpec"]["properties"]
-    top = resolved
     for key in _INTERNAL:
         top["properties"].pop(key)
     top["properties"]["name"]["description"] += " (default: the file name)"
