@@ -78,6 +78,37 @@ def test_set_overrides_nested_values_and_list_items(write_yaml):
     assert load_scenario(listed, ["robots[1].path.speed=0.5"]).robots[1].path.speed == 0.5
 
 
+@pytest.mark.parametrize(
+    "sets, blamed",
+    [
+        (["controller.g_init=300"], "--set controller.g_init=300"),
+        (["robot.controller.g_init=300"], "--set robot.controller.g_init=300"),  # another name, same place
+        (["controller.mu=0.1", "controller.g_init=300"], "--set controller.g_init=300"),  # the key it names
+        (
+            ["controller.g_init=300", "controller.g_max=250", "controller.g_max=100"],
+            "--set controller.g_init=300, --set controller.g_max=100",
+        ),  # fmt: skip
+    ],
+)
+def test_a_check_across_fields_names_the_set_of_a_field_it_names(write_yaml, sets, blamed):
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write_yaml(BASE), sets)
+    [line] = info.value.problems
+    assert line.startswith(f"{blamed}: controller: need g_min <= g_init <= g_max")
+
+
+def test_a_check_across_fields_broken_by_the_file_is_still_blamed_on_the_file(write_yaml):
+    path = write_yaml(BASE.replace("g_init: 30", "g_init: 300"))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path, ["controller.mu=0.1"])  # a --set of a field the check does not read
+    assert info.value.problems[0].startswith(f"{path}:6:1: controller: need g_min <= g_init <= g_max")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(
+            write_yaml(BASE), ["disturbances=[{type: push, at: 1, zone: {center: [0, 0], radius: 1}}]"]
+        )
+    assert info.value.problems[0].startswith("--set disturbances=")  # the whole list came from --set
+
+
 def test_set_errors_name_the_override(write_yaml):
     path = write_yaml(BASE)
     with pytest.raises(ScenarioError) as info:

@@ -45,7 +45,7 @@ from runner.scenario.compose import (
 from runner.scenario.disturbances import DISTURBANCE_KINDS
 from runner.scenario.placement import key_places, misplaced
 from runner.scenario.video_config import VideoConfig
-from runner.scenario.yamlsource import READ_LIMITS, Loc, ReadLimits, YamlSource, dotted, path_problem
+from runner.scenario.yamlsource import READ_LIMITS, Loc, Mark, ReadLimits, YamlSource, dotted, path_problem
 
 #: Names of scenarios, groups and robots: a folder name of its own (no separators, not hidden, no
 #: `.` or `..`), at most NAME_LENGTH characters.
@@ -338,21 +338,63 @@ def _validate(source: YamlSource, variant: dict, limits: ReadLimits) -> tuple[Sc
         unused = [
             (_data_loc(data, loc, keep_last=False), f"warning: {m}") for loc, m in unused_settings(scenario)
         ]
-        return scenario.with_colors(), [], _located(source, unused, to_user)
+        return scenario.with_colors(), [], _located(source, unused, to_user, data)
     except ValidationError as exc:
         problems = [_describe(data, err, to_user) for err in exc.errors()]
-    return None, _located(source, problems, to_user), []
+    return None, _located(source, problems, to_user, data), []
 
 
-def _located(source: YamlSource, problems: list, to_user) -> list:
+def _located(source: YamlSource, problems: list, to_user, data) -> list:
     """((file, line, col), "FILE:LINE:COL: key.path: message") for each (loc, message) of `problems`."""
     located = []
     for loc, msg in problems:
         if any(to_user(loc)[: len(refused)] == refused for refused in source.refused):
             continue  # already reported where it was read (a refused tag)
-        mark = source.mark(to_user(loc))
+        mark = _blamed(source, data, loc, msg, to_user)
         located.append(((mark.origin, mark.line, mark.column), f"{mark}: {dotted(to_user(loc))}: {msg}"))
     return located
+
+
+def _blamed(source: YamlSource, data, loc: Loc, message: str, to_user) -> Mark:
+    """Where a problem at `loc` (into `data`) was caused: its own Mark, or, for a check across the
+    fields of a mapping (`g_min <= g_init <= g_max` at `controller`), the `--set` of a member.
+
+    The `--set`s of the members the message names are blamed; if it names members but none came from
+    `--set`, the file is; if it names none, every `--set` inside the mapping is.
+    """
+    mark = source.mark(to_user(loc))
+    if not mark.line or not any(not m.line for m in source.marks.values()):
+        return mark  # already a --set, or no --set at all
+    node = data
+    for seg in loc:
+        try:
+            node = node[seg]
+        except (KeyError, IndexError, TypeError):
+            return mark
+    if not isinstance(node, (dict, list)):
+        return mark
+    words = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", message))
+    named: list[Mark] = []
+    others: list[Mark] = []
+    any_named = False
+    for rel in _member_locs(node, ()):
+        member = source.mark(to_user(loc + rel))
+        is_named = any(isinstance(seg, str) and seg in words for seg in rel)
+        any_named = any_named or is_named
+        if not member.line:
+            (named if is_named else others).append(member)
+    chosen = list(dict.fromkeys(named if any_named else others))
+    if not chosen:
+        return mark
+    return Mark(", ".join(m.origin for m in chosen))
+
+
+def _member_locs(node, rel: Loc):
+    """The key paths (relative to `node`) of every value inside it."""
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for key, value in items:
+        yield rel + (key,)
+        yield from _member_locs(value, rel + (key,))
 
 
 def _finite(value):
