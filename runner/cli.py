@@ -235,12 +235,15 @@ def main(argv: list[str] | None = None) -> int:
 def _batch(args, loaded) -> int:
     """Check the batch as a whole, run it, judge it, write the reports; the exit code."""
     # The simulator, renderer and reports load here, not at start-up: `--help` and `lint` stay fast.
-    from runner.batch.plan import REPORT_FOLDER, name_problems, writable_problems
+    from runner.batch.plan import REPORT_FOLDER, name_problems, seed_problems, writable_problems
 
     reports = [p for p in (args.junit, args.json, args.markdown) if p]
     baselines_dir = getattr(args, "baselines", None)
     probes = reports + ([baselines_dir / "x.json"] if args.command == "bless" else [])
-    problems = name_problems(loaded, args.seeds) + writable_problems(args.out, probes)
+    # Seeds first: folder names are made per seed, and nothing (not --out) is created for a refusal.
+    problems = seed_problems(loaded, args.seeds) or (
+        name_problems(loaded, args.seeds) + writable_problems(args.out, probes)
+    )
     if problems:
         print("\n".join(problems), file=sys.stderr)
         return EXIT_INVALID

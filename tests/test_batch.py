@@ -176,6 +176,21 @@ def test_a_seed_count_below_one_is_a_usage_error(suite, tmp_path):
     assert exit_.value.code == 2
 
 
+def test_seeds_above_a_scenarios_limit_are_refused_before_anything_runs(suite, tmp_path, capsys):
+    (suite / "b.yaml").write_text(SCENARIO.format(name="b") + "limits: {seeds: 3}\n")
+    (suite / "c.yaml").write_text(SCENARIO.format(name="c") + "matrix: {controller.mu: [0.1, 0.2]}\n")
+    assert run_cli(tmp_path, str(suite), "--seeds", "101") == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == [
+        f"{suite / name}.yaml: --seeds 101 exceeds the scenario's limit of {limit} seeds "
+        "(raise it with limits: {seeds: N} in the scenario)"
+        for name, limit in [("a", 100), ("b", 3), ("c", 100)]  # one line for c's two variants
+    ]
+    assert not (tmp_path / "out").exists()
+    capsys.readouterr()
+    assert run_cli(tmp_path, str(suite / "a.yaml"), "--seeds", "4", "--jobs", "1") == 0  # within: runs
+
+
 def test_markdown_report(suite, tmp_path):
     md = tmp_path / "r.md"
     assert run_cli(tmp_path, str(suite / "a.yaml"), "--markdown", str(md)) == 0
@@ -254,7 +269,7 @@ def test_two_runs_writing_one_folder_are_refused_before_anything_runs(suite, tmp
         (suite / "z.yaml").write_text(SCENARIO.format(name="a"))
         expected = [str(suite / "z.yaml"), str(suite / "a.yaml"), "would both write a/"]
     elif twin == "matrix":
-        (suite / "z.yaml").write_text(SCENARIO.format(name="m") + 'matrix: {controller.mu: [0.1, 0.1]}\n')
+        (suite / "z.yaml").write_text(SCENARIO.format(name="m") + "matrix: {controller.mu: [0.1, 0.1]}\n")
         expected = [str(suite / "z.yaml"), "would both write m__mu=0.1/"]
     else:
         (suite / "z.yaml").write_text(SCENARIO.format(name="b__seed=1"))

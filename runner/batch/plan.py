@@ -1,4 +1,5 @@
-"""Checks on a whole batch before anything runs: one folder per run, and every output writable.
+"""Checks on a whole batch before anything runs: `--seeds` within each scenario's limit, one folder per
+run, and every output writable.
 
 A results folder name is an identity: two runs of one batch that would write the same
 `--out/<name>/` (two files with one `name:`, a matrix `[0.1, "0.1"]`, a seed suffix that another
@@ -33,6 +34,22 @@ def folder_names(scenario: Scenario, seeds: int | None) -> list[str]:
 def _reports_of(scenario: Scenario, seeds: int | None) -> list[str]:
     """The folders a variant's batch-level reports write: its Monte Carlo consistency with 2+ seeds."""
     return [consistency_folder(scenario.name)] if (seeds or scenario.seeds) > 1 else []
+
+
+def seed_problems(loaded: list[tuple[Path, Scenario]], seeds: int | None) -> list[str]:
+    """One line per scenario whose `limits.seeds` the command line's `--seeds` exceeds (empty: none).
+
+    A scenario's own `seeds:` is checked against its limit at load; `--seeds` replaces it here, so it
+    must pass the same limit before any run (or any folder name) is made of it.
+    """
+    if seeds is None:
+        return []
+    return list(dict.fromkeys(
+        f"{path}: --seeds {seeds} exceeds the scenario's limit of {scenario.limits.seeds} seeds "
+        f"(raise it with limits: {{seeds: N}} in the scenario)"
+        for path, scenario in loaded
+        if seeds > scenario.limits.seeds
+    ))  # fmt: skip
 
 
 def name_problems(loaded: list[tuple[Path, Scenario]], seeds: int | None) -> list[str]:
