@@ -443,6 +443,27 @@ def test_sensor_settings_no_estimator_reads_are_warned_and_refused_with_strict(w
     assert warnings == []
 
 
+def test_a_disturbance_starting_after_the_run_is_warned_and_refused_with_strict(write_yaml, capsys):
+    path = write_yaml(
+        VALID + "disturbances:\n  - {type: push, at: 2, impulse: [1, 0, 0]}\n"
+        "  - {type: force, at: 1.5, duration: 3, force: [1, 0, 0]}\n"
+        "  - {type: motor, at: 9, torque_scale: 0.5}\n"
+    )
+    warnings = []
+    load_scenarios(path, [], ReadLimits(), warnings)
+    assert [w.replace(f"{path.parent}/", "") for w in warnings] == [
+        "s.yaml:5:18: disturbances[0].at: warning: starts at 2 s, not before the run ends (duration: 2 s): "
+        "it never acts",
+        "s.yaml:7:19: disturbances[2].at: warning: starts at 9 s, not before the run ends (duration: 2 s): "
+        "it never acts",
+    ]
+    assert main(["lint", str(path)]) == 0
+    assert main(["lint", "--strict", str(path)]) == 2
+    warnings = []
+    load_scenarios(path, ["duration=10"], ReadLimits(), warnings)
+    assert warnings == []
+
+
 def test_waypoints_too_far_apart_for_a_finite_length(write_yaml):
     far = "[[-1.0e+308, 0], [1.0e+308, 0]]"
     path = write_yaml(f"name: w\nduration: 2\npath: {{type: waypoints, points: {far}}}\n")

@@ -96,10 +96,12 @@ def physical_problems(scenario, max_file_bytes: int) -> list[tuple[tuple, str]]:
 
 
 def unused_settings(scenario) -> list[tuple[tuple, str]]:
-    """Sensor settings no estimator of the robot reads: they change the recorded readings only.
+    """Settings that change no command: sensors no estimator of the robot reads, disturbances that start
+    when the run is over.
 
-    Warnings, not errors: a sensor model can be studied under perfect control (`truth`), and its
-    readings are still in the trace; `runner lint --strict` refuses them.
+    Warnings, not errors (`runner lint --strict` refuses them): a sensor model can be studied under
+    perfect control (`truth`), its readings are still in the trace; a scenario is often run shortened
+    (`--set duration=3`, as the tests do) and its late disturbances are then meant to be cut off.
     """
     reads = {"truth": (), "odometry": ("encoders",)}
     out = []
@@ -115,6 +117,11 @@ def unused_settings(scenario) -> list[tuple[tuple, str]]:
                 out.append(
                     (("robots", i, "sensors", name), f"{reader} does not read it: it changes no command")
                 )
+    for i, dist in enumerate(scenario.disturbances):
+        at = getattr(dist, "at", None)
+        if at is not None and at >= scenario.duration:
+            message = f"starts at {at:g} s, not before the run ends (duration: {scenario.duration:g} s)"
+            out.append((("disturbances", i, "at"), f"{message}: it never acts"))
     return out
 
 
