@@ -80,6 +80,33 @@ def test_set_on_the_robots_name_and_a_matrix_over_robots_0(write_yaml):
     assert [(v.robots[0].name, v.robots[0].path.radius) for v in variants] == [("solo", 1.5), ("solo", 2.0)]
 
 
+@pytest.mark.parametrize("robot_block", ["", "robot: {name: r}\n"])
+@pytest.mark.parametrize("prefix", ["", "robot.", "robots[0]."])
+def test_set_and_a_top_level_controller_block_end_up_in_one_place(write_yaml, robot_block, prefix):
+    text = (
+        f"duration: 2\n{robot_block}path: {{type: line, speed: 0.3}}\ncontroller: {{g_init: 30, mu: 0.3}}\n"
+    )
+    robot = load_scenario(write_yaml(text), [prefix + "controller.g_init=40", "controller.mu=0.2"]).robots[0]
+    assert (robot.controller.g_init, robot.controller.mu) == (40.0, 0.2)  # neither overwrites the other
+
+
+@pytest.mark.parametrize("key", ["controller.mu", "robot.controller.mu", "robots[0].controller.mu"])
+@pytest.mark.parametrize("axis", ["controller.mu", "robot.controller.mu"])
+def test_a_set_the_matrix_would_overwrite_is_refused_naming_both(write_yaml, key, axis):
+    path = write_yaml(SHORT + f"controller: {{g_init: 30}}\nmatrix:\n  {axis}: [0.1, 0.2]\n")
+    with pytest.raises(ScenarioError) as info:
+        load_scenarios(path, [f"{key}=0.9"])
+    assert info.value.problems == [
+        f"--set {key}=0.9: controller.mu: the matrix replaces it in every variant "
+        f"({path}:8:3: matrix.{axis}): change the matrix instead"
+    ]
+    variants = load_scenarios(path, ["controller.g_init=40"])  # another key of the same block: kept
+    assert [(v.robots[0].controller.mu, v.robots[0].controller.g_init) for v in variants] == [
+        (0.1, 40.0),
+        (0.2, 40.0),
+    ]
+
+
 def test_set_beyond_the_one_robot_is_refused(write_yaml):
     with pytest.raises(ScenarioError, match=r"robots\[1\]: there is no such list item"):
         load_scenario(write_yaml(SHORT), ["robots[1].path.radius=2"])

@@ -5,6 +5,7 @@
 - `--set key.path=value` overrides one value (YAML syntax), after `extends`.
 - `matrix: {key.path: [v1, v2], ...}` expands into one variant per combination, each named
   `<name>__<key>=<value>...` after the last segment of each key (the whole key if two share it).
+  A `--set` of a value the matrix varies is refused (the matrix would replace it in every variant).
 
 Marks travel with the values, so an error points at the file and line a value came from.
 """
@@ -188,6 +189,7 @@ def expand_matrix(source: YamlSource, address=_as_written) -> list[tuple[dict, Y
             axes.append((key, parse_dotted(str(key)), values))
         except ValueError as exc:
             raise ScenarioError([f"{source.mark(loc)}: matrix: {exc}"]) from None
+    _refuse_sets_under_the_matrix(source, axes, address)
     leaves = [str(loc[-1]) for _, loc, _ in axes]
     labels = [
         leaf if leaves.count(leaf) == 1 else key for (key, _, _), leaf in zip(axes, leaves, strict=True)
@@ -208,6 +210,22 @@ def expand_matrix(source: YamlSource, address=_as_written) -> list[tuple[dict, Y
         variant_source.data.setdefault("group", name)
         variants.append((variant, variant_source))
     return variants
+
+
+def _refuse_sets_under_the_matrix(source: YamlSource, axes: list, address) -> None:
+    """A `--set` of a value the matrix replaces in every variant would be lost without a word: refuse
+    it, naming both (whatever names of the one robot each used)."""
+    problems = []
+    for key, loc, _ in axes:
+        where = address(source.data, loc)
+        for set_loc, mark in source.marks.items():
+            if set_loc[: len(where)] == where and not mark.line and mark.origin.startswith("--set "):
+                problems.append(
+                    f"{mark}: {dotted(set_loc)}: the matrix replaces it in every variant "
+                    f"({source.mark(('matrix', key))}: matrix.{key}): change the matrix instead"
+                )
+    if problems:
+        raise ScenarioError(list(dict.fromkeys(problems)))
 
 
 def _copy(value):
