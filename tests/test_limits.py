@@ -464,6 +464,30 @@ def test_a_disturbance_starting_after_the_run_is_warned_and_refused_with_strict(
     assert warnings == []
 
 
+@pytest.mark.parametrize(
+    "zone, warned",
+    [
+        ("{center: [5, 5], radius: 0.3}", "5.8"),  # the R = 1 circle never comes near
+        ("{center: [0, 3], size: [1, 1]}", "1.5"),
+        ("{center: [0, 1], radius: 0.1}", None),  # on the path
+        ("{center: [2.2, 0], radius: 0.3}", None),  # 0.9 m off the path, 0.9 m from the start: near
+    ],
+)
+@pytest.mark.parametrize("kind", ["payload", "friction_patch"])
+def test_a_zone_no_robot_comes_near_is_warned(write_yaml, zone, warned, kind):
+    what = "mass: 1" if kind == "payload" else "lateral_friction: 0.1, longitudinal_friction: 0.1"
+    start = "robot: {initial_pose: {x: 1.9, y: 0}}\n"
+    lap = VALID.replace("duration: 2", "duration: 20")
+    path = write_yaml(lap + start + f"disturbances:\n  - {{type: {kind}, zone: {zone}, {what}}}\n")
+    warnings = []
+    load_scenarios(path, [], ReadLimits(), warnings)
+    expected = [
+        f"disturbances[0].zone: warning: the reference path of robot 'robot' comes no nearer than {warned} m "
+        "to it before the run ends: it acts only if the robot strays that far"
+    ]
+    assert [w.split(": ", 1)[1] for w in warnings] == (expected if warned else [])
+
+
 def test_waypoints_too_far_apart_for_a_finite_length(write_yaml):
     far = "[[-1.0e+308, 0], [1.0e+308, 0]]"
     path = write_yaml(f"name: w\nduration: 2\npath: {{type: waypoints, points: {far}}}\n")

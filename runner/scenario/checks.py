@@ -5,6 +5,8 @@ Each returns (key path, message) pairs; `Scenario` raises them together with the
 
 from __future__ import annotations
 
+import math
+
 from pydantic import Field, PositiveInt
 
 from runner.core.config import Strict, check_whole_physics_steps
@@ -97,7 +99,7 @@ def physical_problems(scenario, max_file_bytes: int) -> list[tuple[tuple, str]]:
 
 def unused_settings(scenario) -> list[tuple[tuple, str]]:
     """Settings that change no command: sensors no estimator of the robot reads, disturbances that start
-    when the run is over.
+    when the run is over or in a zone no robot's path comes near.
 
     Warnings, not errors (`runner lint --strict` refuses them): a sensor model can be studied under
     perfect control (`truth`), its readings are still in the trace; a scenario is often run shortened
@@ -122,7 +124,74 @@ def unused_settings(scenario) -> list[tuple[tuple, str]]:
         if at is not None and at >= scenario.duration:
             message = f"starts at {at:g} s, not before the run ends (duration: {scenario.duration:g} s)"
             out.append((("disturbances", i, "at"), f"{message}: it never acts"))
+    return out + _unreached_zones(scenario)
+
+
+#: Reference samples per robot for the zone check (its cost at lint), and how far a robot may stray
+#: from its reference (m) beyond its start's offset before a zone counts as out of its way.
+_ZONE_SAMPLES = 500
+_ZONE_MARGIN = 0.5
+
+
+def _unreached_zones(scenario) -> list[tuple[tuple, str]]:
+    """Trigger zones and friction patches that no robot they act on comes near: they never act.
+
+    "Near" is judged on the reference path over the run (sampled), with a margin of _ZONE_MARGIN plus
+    the start's distance from the reference and a sample's travel: a warning, as pushes or a poor
+    controller can still take a robot there.
+    """
+    zoned = [(i, d) for i, d in enumerate(scenario.disturbances) if getattr(d, "zone", None) is not None]
+    if not zoned:
+        return []
+    nearest: dict[str, tuple[float, list[tuple[float, float]]]] = {}
+    out = []
+    for i, dist in zoned:
+        robots = [r for r in scenario.robots if getattr(dist, "robot", None) in (None, r.name)]
+        gaps, margins = [], []
+        for robot in robots:
+            if robot.name not in nearest:
+                nearest[robot.name] = _reach(robot, scenario.duration)
+            margin, points = nearest[robot.name]
+            gaps.append(min((_zone_gap(dist.zone, x, y) for x, y in points), default=0.0))
+            margins.append(margin)
+        if robots and all(gap > margin for gap, margin in zip(gaps, margins, strict=True)):
+            who = f"robot {robots[0].name!r}" if len(robots) == 1 else "every robot"
+            out.append(((("disturbances", i, "zone")), (
+                f"the reference path of {who} comes no nearer than {min(gaps):.2g} m to it before the run "
+                f"ends: it acts only if the robot strays that far"
+            )))  # fmt: skip
     return out
+
+
+def _reach(robot, duration: float) -> tuple[float, list[tuple[float, float]]]:
+    """(margin, reference positions sampled over the run) of `robot` for _unreached_zones."""
+    step = duration / _ZONE_SAMPLES
+    points = []
+    for k in range(_ZONE_SAMPLES + 1):
+        try:
+            ref = robot.path.reference(k * step, robot.speed_profile)
+        except (ArithmeticError, ValueError):
+            return math.inf, []  # cannot tell: no warning
+        if math.isfinite(ref.x) and math.isfinite(ref.y):
+            points.append((ref.x, ref.y))
+    if not points:
+        return math.inf, []
+    start = robot.initial_pose
+    offset = math.hypot(start.x - points[0][0], start.y - points[0][1])
+    travel = (
+        max(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(points, points[1:], strict=False))
+        if points[1:]
+        else 0.0
+    )
+    return _ZONE_MARGIN + offset + travel, points
+
+
+def _zone_gap(zone, x: float, y: float) -> float:
+    """Distance (m) from (x, y) to the zone (0 inside)."""
+    cx, cy = zone.center
+    if zone.radius is not None:
+        return max(0.0, math.hypot(x - cx, y - cy) - zone.radius)
+    return math.hypot(max(abs(x - cx) - 0.5 * zone.size[0], 0.0), max(abs(y - cy) - 0.5 * zone.size[1], 0.0))
 
 
 def _zone_problems(zone, robots, facts) -> list[str]:
