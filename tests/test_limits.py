@@ -443,6 +443,51 @@ def test_sensor_settings_no_estimator_reads_are_warned_and_refused_with_strict(w
     assert warnings == []
 
 
+def test_a_disturbance_starting_after_the_run_is_warned_and_refused_with_strict(write_yaml, capsys):
+    path = write_yaml(
+        VALID + "disturbances:\n  - {type: push, at: 2, impulse: [1, 0, 0]}\n"
+        "  - {type: force, at: 1.5, duration: 3, force: [1, 0, 0]}\n"
+        "  - {type: motor, at: 9, torque_scale: 0.5}\n"
+    )
+    warnings = []
+    load_scenarios(path, [], ReadLimits(), warnings)
+    assert [w.replace(f"{path.parent}/", "") for w in warnings] == [
+        "s.yaml:5:18: disturbances[0].at: warning: starts at 2 s, not before the run ends (duration: 2 s): "
+        "it never acts",
+        "s.yaml:7:19: disturbances[2].at: warning: starts at 9 s, not before the run ends (duration: 2 s): "
+        "it never acts",
+    ]
+    assert main(["lint", str(path)]) == 0
+    assert main(["lint", "--strict", str(path)]) == 2
+    warnings = []
+    load_scenarios(path, ["duration=10"], ReadLimits(), warnings)
+    assert warnings == []
+
+
+@pytest.mark.parametrize(
+    "zone, warned",
+    [
+        ("{center: [5, 5], radius: 0.3}", "5.8"),  # the R = 1 circle never comes near
+        ("{center: [0, 3], size: [1, 1]}", "1.5"),
+        ("{center: [0, 1], radius: 0.1}", None),  # on the path
+        ("{center: [2.2, 0], radius: 0.3}", None),  # 0.9 m off the path, 0.9 m from the start: near
+    ],
+)
+@pytest.mark.parametrize("kind", ["payload", "friction_patch"])
+def test_a_zone_no_robot_comes_near_is_warned(write_yaml, zone, warned, kind):
+    what = "mass: 1" if kind == "payload" else "lateral_friction: 0.1, longitudinal_friction: 0.1"
+    start = "robot: {initial_pose: {x: 1.9, y: 0}}\n"
+    lap = VALID.replace("duration: 2", "duration: 20")
+    path = write_yaml(lap + start + f"disturbances:\n  - {{type: {kind}, zone: {zone}, {what}}}\n")
+    warnings = []
+    load_scenarios(path, [], ReadLimits(), warnings)
+    expected = [
+        f"disturbances[0].zone: warning: the reference path of robot 'robot' comes no nearer than {warned} m "
+        "to it before the run ends: it acts only if the robot strays that far"
+    ]
+    assert [w.split(": ", 1)[1] for w in warnings] == (expected if warned else [])
+
+
 def test_waypoints_too_far_apart_for_a_finite_length(write_yaml):
     far = "[[-1.0e+308, 0], [1.0e+308, 0]]"
     path = write_yaml(f"name: w\nduration: 2\npath: {{type: waypoints, points: {far}}}\n")
