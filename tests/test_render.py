@@ -93,8 +93,12 @@ def test_hud_is_as_wide_at_every_instant_and_labels_its_quantities():
         hud.draw(frame, t)
         widths.add(int(np.nonzero(frame.any(axis=2).any(axis=0))[0].max()))
     assert len(widths) == 1
-    assert "e (cm)" in hud.header and "g (1/m²)" in hud.header
-    assert hud._row(0, 12.345, 29.5).split()[-2:] == ["12.3", "29.5"]
+    assert " e " in hud.header and "g (1/m²)" in hud.header
+    assert hud._row(0, 0.12345, 29.5).split()[-3:] == ["12.3", "cm", "29.5"]
+    # a converged robot still shows its error (in mm below 1 cm), in a field of the same width
+    rows = [hud._row(0, e, 2.0) for e in (0.12345, 0.0042, 0.00996, 0.0099, 0.0, 99.9)]
+    assert [r.split()[-3:-1] for r in rows[1:5]] == [["4.2", "mm"], ["1.0", "cm"], ["9.9", "mm"], ["0.0", "mm"]]
+    assert len({len(r) for r in rows}) == 1
 
 
 def test_dashes_keep_their_pattern_across_pieces_and_reach_the_end():

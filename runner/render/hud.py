@@ -1,8 +1,11 @@
 """Screen-space panels: the HUD (top left), the legend (top right) and the strip chart (bottom right).
 
 The HUD is monospaced and its width fixed for the whole video: time, then per robot a swatch of its
-colour, its position error e (cm) and gain g (1/m^2), then one line per robot-level disturbance
+colour, its position error e and gain g (1/m^2), then one line per robot-level disturbance
 acting (link faults with the commands dropped so far, motor faults, payloads, lag, friction).
+
+e is printed in a fixed-width field with its unit: in cm to 1 mm from 1 cm up, in mm to 0.1 mm
+below, so a converged robot shows "4.2 mm", not "0.0 cm", and a large error no false precision.
 """
 
 from __future__ import annotations
@@ -36,15 +39,15 @@ class Hud:
         self.robots, self.mono = robots, mono
         self.actions = [a for a in actions if a.kind not in ARROWS]
         self.name_width = max(len(r.record.name) for r in robots)
-        header = f"  {'robot':<{self.name_width}}  e (cm)  g (1/m²)"
-        widest = [header, KEY, self._row(0, 9999.9, 999.9)]
+        header = f"  {'robot':<{self.name_width}}  {'e':>9}  g (1/m²)"
+        widest = [header, KEY, self._row(0, 99.9999, 999.9), self._row(0, 0.001, 0.0)]
         widest += [self._status(a, 9999, 9999) for a in self.actions]
         self.pad = mono.line // 2
         self.width = max(mono.width(s) for s in widest) + 2 * self.pad
         self.header = header
 
-    def _row(self, i: int, error_cm: float, g: float) -> str:
-        return f"  {self.robots[i].record.name:<{self.name_width}}  {error_cm:6.1f}  {g:8.1f}"
+    def _row(self, i: int, error_m: float, g: float) -> str:
+        return f"  {self.robots[i].record.name:<{self.name_width}}  {_length(error_m)}  {g:8.1f}"
 
     def _status(self, action: Action, dropped: int, commands: int) -> str:
         line = f"{self.robots[action.robot].record.name}: {action.label}"
@@ -58,7 +61,7 @@ class Hud:
         lines: list[tuple[str, RGB | None]] = [(f"t = {t:6.2f} s", None), (KEY, None), (self.header, None)]
         for i, robot in enumerate(self.robots):
             k = _tick(robot, t)
-            lines.append((self._row(i, 100.0 * robot.position_error[k], robot.record["g"][k]), robot.color))
+            lines.append((self._row(i, robot.position_error[k], robot.record["g"][k]), robot.color))
         for action in self.actions:
             if action.acts(t):
                 lines.append((self._status(action, *_dropped(self.robots[action.robot], action, t)), None))
@@ -71,6 +74,15 @@ class Hud:
                 s = line * 0.55
                 x0, y0 = pad + 2, y + (line - s) / 2
                 cv2.rectangle(frame, (int(x0), int(y0)), (int(x0 + s), int(y0 + s)), swatch, cv2.FILLED)
+
+
+def _length(metres: float) -> str:
+    """A distance (m) as 9 characters: "  12.3 cm" from 1 cm up (to 9999.9 cm), "   4.2 mm" below."""
+    if not np.isfinite(metres):
+        return f"{'-':>9}"
+    if abs(metres) >= 0.00995:  # what would round to "10.0 mm" is shown as "1.0 cm"
+        return f"{100.0 * metres:6.1f} cm"
+    return f"{1000.0 * metres:6.1f} mm"
 
 
 def _tick(robot: Painted, t: float) -> int:
