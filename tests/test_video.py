@@ -16,7 +16,17 @@ import pytest
 from pydantic import ValidationError
 
 from runner.assets import BUNDLED_URDF
-from runner.render.camera import OBLIQUE, TOP_DOWN, Rig, crop, fit, look_at, perspective, project
+from runner.render.camera import (
+    OBLIQUE,
+    TOP_DOWN,
+    Rig,
+    crop,
+    fit,
+    look_at,
+    perspective,
+    plan_view,
+    project,
+)
 from runner.render.compose import Composer
 from runner.render.overlay import painted_robots
 from runner.render.replay import TINY, ReplayScene
@@ -117,9 +127,13 @@ def test_projection_of_the_target_is_the_image_centre_and_points_behind_are_flag
     assert in_front.tolist() == [True, True, True, False]
 
 
-def test_renderer_draws_a_world_point_at_its_projected_pixel_also_in_a_cropped_window():
+@pytest.mark.parametrize("view", ["oblique", "plan"])
+def test_renderer_draws_a_world_point_at_its_projected_pixel_also_in_a_cropped_window(view):
     point = (0.7, -0.4, 0.03)
-    camera = Rig(OBLIQUE[0], OBLIQUE[1], 2.5).camera((0.3, 0.0, 0.0), *SMALL)
+    if view == "plan":  # the orthographic plan view: PyBullet must draw with its depth row too
+        camera = plan_view(np.array([[-0.5, -1.0, 0.0], [1.5, 1.0, 0.15]]), *SMALL)
+    else:
+        camera = Rig(OBLIQUE[0], OBLIQUE[1], 2.5).camera((0.3, 0.0, 0.0), *SMALL)
     (expected,), _ = camera.project([point])
     x0, y0 = int(expected[0]) - 10, int(expected[1]) - 8
     window = crop(camera, x0, y0, x0 + 24, y0 + 20, scale=2)
@@ -153,6 +167,20 @@ def test_each_robot_body_takes_its_colour_and_its_wheels_stay_dark():
     dark = robot & (image.max(axis=2) < 60)
     orange = robot & (image[:, :, 0] > image[:, :, 2] + 60)
     assert blue.sum() > 0.5 * robot.sum() and dark.sum() > 20 and orange.sum() == 0
+
+
+def test_plan_view_is_parallel_and_draws_robots_at_floor_scale():
+    camera = plan_view(np.array([[-1.0, -1.0, 0.0], [1.0, 1.0, 0.15]]), *SMALL)
+    (a, b, c, d), _ = camera.project([(0.5, 0.2, 0.0), (0.5, 0.2, 0.15), (-0.9, 0.8, 0.0), (-0.9, 0.8, 0.15)])
+    np.testing.assert_allclose([a, c], [b, d], atol=1e-9)  # height does not move a point: a plan
+    trace = synthetic_trace()
+    with ReplayScene(trace.scenario) as scene:
+        sizes = []
+        for x in (-0.7, 0.7):  # the same robot at the centre and near the edge: the same size
+            scene.place([(np.array([x, 0.0, 0.05]), np.array([0.0, 0.0, 0.0, 1.0]))], [None])
+            image = scene.photograph(camera).astype(int)
+            sizes.append(int((image.min(axis=2) < 200).sum()))
+    assert sizes[0] > 100 and abs(sizes[0] - sizes[1]) <= 0.05 * sizes[0]
 
 
 def test_fit_keeps_the_box_inside_the_image():

@@ -1,7 +1,8 @@
 """Camera matrices, the projection of world points to pixels, and framing. Pure numpy.
 
 The renderer and the overlays use the same two matrices (OpenGL conventions, as PyBullet's
-`computeViewMatrix` and `computeProjectionMatrixFOV`), so a world point drawn by OpenCV lands where
+`computeViewMatrix` and `computeProjectionMatrixFOV`; the plan view's parallel projection has a
+depth row of its own, see `orthographic`), so a world point drawn by OpenCV lands where
 PyBullet rendered it. Pixel coordinates are (column, row) with the origin at the centre of the top-left
 pixel: pixel (u, v) covers [u - 0.5, u + 0.5) x [v - 0.5, v + 0.5).
 """
@@ -153,22 +154,37 @@ def fit(
     return centre, Rig(direction, up, far)
 
 
-#: Height of the plan view's eye above the ground, m: so high that the view is all but parallel
-#: (robot tops 0.1 m up are drawn 0.2 % larger than the floor under them).
-PLAN_HEIGHT = 50.0
+#: Height of the plan view's eye above the ground, m (in a parallel projection it only has to be
+#: above the robots).
+PLAN_HEIGHT = 10.0
+
+
+def orthographic(half_width: float, half_height: float, distance: float) -> np.ndarray:
+    """Eye-to-clip matrix (4, 4) of a parallel projection showing half_width x half_height m either side
+    of the axis, for scenes about `distance` m in front of the eye (anything from 0 to 2 x distance).
+
+    The depth row is not OpenGL's: PyBullet's TinyRenderer reads near and far from the matrix as if it
+    were a perspective one (far = P[2,3] / (P[2,2] + 1)), starts its depth buffer at -far and keeps a
+    fragment only where -z_clip is above it. OpenGL's row (-2/(f-n), -(f+n)/(f-n)) makes that far
+    negative or infinite, so nothing is drawn. With z_clip = a z_eye + b, a = -1/(2 distance) (nearer is
+    smaller, as it must be) and b = 2 distance, every point from the eye to 2 x distance passes.
+    """
+    proj = np.eye(4)
+    proj[0, 0], proj[1, 1] = 1.0 / half_width, 1.0 / half_height
+    proj[2, 2], proj[2, 3] = -1.0 / (2.0 * distance), 2.0 * distance
+    return proj
 
 
 def plan_view(box: np.ndarray, width: int, height: int, margin: float = 0.06) -> Camera:
-    """A straight-down, all but orthographic camera (world +y up in the image) showing all of `box`
-    (2, 3) in m with `margin` (fraction of the half-image) spare on each side. (A truly parallel
-    projection is not drawn by PyBullet's TinyRenderer.)"""
+    """A straight-down orthographic camera (world +y up in the image) showing all of `box` (2, 3) in m
+    with `margin` (fraction of the half-image) spare on each side: a true plan, the robots' tops drawn
+    at the scale of the floor."""
     centre = box.mean(axis=0)
     half = (box[1] - box[0])[:2] / 2.0 / (1.0 - margin)
     half_height = max(half[1], half[0] * height / width)
-    fov = math.degrees(2.0 * math.atan(half_height / PLAN_HEIGHT))
     eye = np.array([centre[0], centre[1], PLAN_HEIGHT])
     view = look_at(eye, (centre[0], centre[1], 0.0), (0.0, 1.0, 0.0))
-    projection = perspective(fov, width / height, PLAN_HEIGHT * 0.5, PLAN_HEIGHT * 1.5)
+    projection = orthographic(half_height * width / height, half_height, PLAN_HEIGHT)
     return Camera(view, projection, width, height)
 
 
