@@ -31,7 +31,7 @@ from runner.render.compose import Composer
 from runner.render.overlay import painted_robots
 from runner.render.replay import TINY, ReplayScene
 from runner.render.trails import Trails
-from runner.render.video import VideoError, render_results_dir, render_video
+from runner.render.video import VideoError, _camera_for, render_results_dir, render_video
 from runner.scenario.video_config import VideoConfig
 from runner.sim.bullet import pybullet
 from runner.trace.derived import CHI2_2D_95, covariance_ellipse, frame_count, pose_at
@@ -391,3 +391,25 @@ def test_cli_writes_video_and_figures_and_no_video_writes_none(tmp_path):
     assert not list((tmp_path / "b" / "tiny").glob("*.mp4")) and not list(
         (tmp_path / "b" / "tiny").glob("*.png")
     )
+
+
+def test_a_zone_is_drawn_strongly_only_while_it_acts_in_every_segment(tmp_path):
+    def event(t, phase):
+        label = "friction 0.02/0.006" + (" ends" if phase == "end" else "")
+        return {"t": t, "robot": "robot", "kind": "friction_patch", "phase": phase, "label": label,
+                "x": 0.1, "y": 0.0}  # fmt: skip
+
+    trace = synthetic_trace(events=(event(1.0, "start"), event(2.2, "end")))
+    patch = {"center": [0.0, 0.0], "size": [0.5, 0.5]}  # inside the circle: no trail crosses it
+    trace.scenario["disturbances"] = [
+        {"type": "friction_patch", "zone": patch, "longitudinal_friction": 0.02, "lateral_friction": 0.006}
+    ]
+    config = VideoConfig(size=(320, 240), jobs=2)  # 2 s segments: the window spans two, in two processes
+    render_video(trace, tmp_path / "zone.mp4", config=config)
+    _, frames = decode(tmp_path / "zone.mp4")
+    ((u, v),), _ = _camera_for(trace, config)(0.0).project([(0.0, 0.0, 0.0)])
+    centre = frames[:, round(v) - 1 : round(v) + 2, round(u) - 1 : round(u) + 2].mean(axis=(1, 2))
+    before, during, after = centre[15], centre[[45, 62]], centre[80]  # t = 0.5, 1.5 and 2.07, 2.67 s
+    assert np.abs(before - after).max() < 4  # not acting: the plain floor inside the outline
+    for colour in during:
+        assert np.abs(colour - before).max() > 20 and colour[2] > colour[0] + 10  # filled, bluish

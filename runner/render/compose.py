@@ -79,7 +79,7 @@ class Composer:
                 for robot, spins in zip(self.trace.robots, self._spinning, strict=True)
             ],
         )
-        image = self.trails.image(self.floor.image, camera, t)
+        image = self.trails.image(lambda cam: self.floor.image(cam, t), camera, t, self.floor.state(t))
         self.overlay.draw_under(image, camera, t)
         self.scene.compose(image, camera)
         self.overlay.draw_over(image, camera, t)

@@ -1,15 +1,19 @@
 """What of a run's disturbances the video shows, and when: pure data read from a Trace.
 
 Zones (friction patches, the zones that trigger a disturbance, payload zones) lie on the floor for
-the whole video. Forces and pushes are arrows on their robot while they act (a push, being
-instantaneous, for `PUSH_SHOWN` s). Link faults and the other robot-level disturbances are lines
+the whole video, drawn strongly while they act (a friction patch while a wheel of some robot is on
+it, a trigger or payload zone from the start to the end of what it triggered) and faintly otherwise;
+which of them acts is a function of t alone, so frames do not depend on where rendering started.
+Forces and pushes are arrows on their robot while they act (a push, being instantaneous, for
+`PUSH_SHOWN` s). Link faults and the other robot-level disturbances are lines
 in the HUD while they act. An action acts from its "start" event to its robot's next "end" event of
 the same kind, or to the end of the run.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -30,6 +34,10 @@ class Zone:
     size: tuple[float, float] | None
     kind: str  # "friction_patch" or the kind of disturbance the zone triggers
     label: str
+    active: tuple[tuple[float, float], ...] = ()  # the intervals [t0, t1) it acts over, s
+
+    def acts(self, t: float) -> bool:
+        return any(t0 <= t < t1 for t0, t1 in self.active)
 
 
 @dataclass(frozen=True)
@@ -48,7 +56,11 @@ class Action:
 
 
 def zones(trace: Trace) -> list[Zone]:
-    """The zones of the scenario's disturbances."""
+    """The zones of the scenario's disturbances, each with the intervals it acts over.
+
+    An interval (see `_intervals`) belongs to the zone of its kind nearest to where its robot was when
+    it started (inside a trigger zone; beside a friction patch under a wheel).
+    """
     found = []
     for d in trace.scenario.get("disturbances") or []:
         zone = d.get("zone")
@@ -70,11 +82,46 @@ def zones(trace: Trace) -> list[Zone]:
                 label,
             )
         )
-    return found
+    active: list[list[tuple[float, float]]] = [[] for _ in found]
+    for event, t0, t1 in _intervals(trace):
+        candidates = [i for i, zone in enumerate(found) if zone.kind == event["kind"]]
+        if not candidates:
+            continue
+        if event.get("x") is not None and event.get("y") is not None:
+            where = (float(event["x"]), float(event["y"]))
+            candidates.sort(key=lambda i: _distance(found[i], where))
+        active[candidates[0]].append((t0, t1))
+    return [replace(zone, active=tuple(sorted(a))) for zone, a in zip(found, active, strict=True)]
+
+
+def _distance(zone: Zone, point: tuple[float, float]) -> float:
+    """How far (m) `point` (x, y) lies outside `zone` (0 inside)."""
+    dx, dy = point[0] - zone.center[0], point[1] - zone.center[1]
+    if zone.radius is not None:
+        return max(0.0, math.hypot(dx, dy) - zone.radius)
+    assert zone.size is not None
+    return math.hypot(max(0.0, abs(dx) - zone.size[0] / 2.0), max(0.0, abs(dy) - zone.size[1] / 2.0))
 
 
 def actions(trace: Trace) -> list[Action]:
     """Every disturbance of the run that acts on a robot, with the interval it acts over."""
+    names = [robot.name for robot in trace.robots]
+    return [
+        Action(
+            names.index(event["robot"]),
+            event["kind"],
+            t0,
+            t1,
+            str(event.get("label", event["kind"])),
+            _vector(trace, event["kind"], t0),
+        )
+        for event, t0, t1 in _intervals(trace)
+    ]
+
+
+def _intervals(trace: Trace) -> list[tuple[dict, float, float]]:
+    """(start event, t0, t1) in s for every robot's disturbance: from its start event to the robot's
+    next end event of the same kind (a push: for PUSH_SHOWN s), or past the end of the run."""
     names = [robot.name for robot in trace.robots]
     duration = float(trace.scenario["duration"])
     events = sorted(trace.events, key=lambda e: float(e["t"]))
@@ -89,16 +136,7 @@ def actions(trace: Trace) -> list[Action]:
             if e.get("phase") == "end" and e.get("kind") == kind and e.get("robot") == event["robot"]
         ]
         t1 = t0 + PUSH_SHOWN if kind == "push" else (ends[0] if ends else duration + 1.0)
-        found.append(
-            Action(
-                names.index(event["robot"]),
-                kind,
-                t0,
-                t1,
-                str(event.get("label", kind)),
-                _vector(trace, kind, t0),
-            )
-        )
+        found.append((event, t0, t1))
     return found
 
 

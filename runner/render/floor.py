@@ -1,6 +1,10 @@
 """The floor under the robots, drawn (not rendered): a plain light ground, a metre grid, the
-disturbances' zones with their labels, and a scale bar. It depends only on the camera, so a camera
-that does not move gets it drawn once.
+disturbances' zones with their labels, and a scale bar. It depends only on the camera and on which
+zones act (a function of t), so a camera that does not move gets it drawn once per change.
+
+A zone that acts is filled, outlined in its colour and labelled in dark ink on white; one that does
+not is only a thin outline with a grey label: still there to see coming (a robot heading for an icy
+patch reads as a story), but no longer claiming the eye once its effect is over.
 """
 
 from __future__ import annotations
@@ -21,7 +25,11 @@ GRID = {"overview": (205, 205, 200), "plan": (226, 226, 226)}
 #: Zone colours by kind: friction patches are icy blue, trigger zones amber, payload zones violet.
 ZONE_COLORS = {"friction_patch": (70, 140, 215), "payload": (150, 80, 190)}
 TRIGGER_COLOR = (215, 140, 20)
+#: Opacity of an acting zone's fill, by kind ("trigger": every zone that triggers a disturbance).
+ACTIVE_FILL = {"friction_patch": 0.30, "trigger": 0.20}
 INK = (40, 40, 40)
+#: Labels of zones that do not act.
+FAINT_INK = (130, 130, 130)
 #: How far the grid reaches beyond what the camera frames, m.
 GRID_BEYOND = 8.0
 
@@ -36,36 +44,47 @@ class Floor:
         lo, hi = np.floor(extent[0, :2]) - GRID_BEYOND, np.ceil(extent[1, :2]) + GRID_BEYOND
         self._grid = [((x, lo[1]), (x, hi[1])) for x in np.arange(lo[0], hi[0] + 0.5)]
         self._grid += [((lo[0], y), (hi[0], y)) for y in np.arange(lo[1], hi[1] + 0.5)]
-        self._cached: tuple[Camera, np.ndarray] | None = None
+        self._cached: tuple[Camera, tuple[bool, ...], np.ndarray] | None = None
 
-    def image(self, camera: Camera) -> np.ndarray:
-        """The floor through `camera`: RGB (height, width, 3) uint8 (a fresh copy)."""
-        if self._cached is None or self._cached[0] is not camera:
-            self._cached = (camera, self._draw(camera))
-        return self._cached[1].copy()
+    def state(self, t: float) -> tuple[bool, ...]:
+        """Which zones act at time t (s): what, besides the camera, the floor's picture depends on."""
+        return tuple(zone.acts(t) for zone in self.zones)
 
-    def _draw(self, camera: Camera) -> np.ndarray:
+    def image(self, camera: Camera, t: float) -> np.ndarray:
+        """The floor through `camera` at time t (s): RGB (height, width, 3) uint8 (a fresh copy)."""
+        state = self.state(t)
+        if self._cached is None or self._cached[0] is not camera or self._cached[1] != state:
+            self._cached = (camera, state, self._draw(camera, state))
+        return self._cached[2].copy()
+
+    def _draw(self, camera: Camera, state: tuple[bool, ...]) -> np.ndarray:
         frame = np.empty((camera.height, camera.width, 3), np.uint8)
         frame[:] = FLOOR[self.style]
         for a, b in self._grid:
             polyline(frame, camera, ground([a, b]), GRID[self.style], 1)
-        for zone in self.zones:
-            self._zone(frame, camera, zone)
+        for zone, acts in zip(self.zones, state, strict=True):
+            self._zone(frame, camera, zone, acts)
         self._scale_bar(frame, camera)
         return frame
 
-    def _zone(self, frame: np.ndarray, camera: Camera, zone: Zone) -> None:
+    def _zone(self, frame: np.ndarray, camera: Camera, zone: Zone, acts: bool) -> None:
         color = ZONE_COLORS.get(zone.kind, TRIGGER_COLOR)
         boundary = ground(outline(zone))
         pixels, valid = camera.project(boundary)
         if not valid.all():
             return
-        fill(frame, pixels, color, 0.22 if zone.kind == "friction_patch" else 0.12)
         dash = None if zone.kind == "friction_patch" else (8.0 * self.thickness, 5.0 * self.thickness)
-        polyline(frame, camera, boundary, color, self.thickness, dash, closed=True)
         top = pixels[np.argmin(pixels[:, 1])]
         x = min(max(2, pixels[:, 0].mean() - self.text.width(zone.label) / 2), frame.shape[1] - 2)
-        self.text.draw(frame, zone.label, (x, top[1] - self.text.line), INK, (255, 255, 255))
+        at = (x, top[1] - self.text.line)
+        if acts:
+            fill(frame, pixels, color, ACTIVE_FILL.get(zone.kind, ACTIVE_FILL["trigger"]))
+            polyline(frame, camera, boundary, color, self.thickness, dash, closed=True)
+            self.text.draw(frame, zone.label, at, INK, (255, 255, 255))
+        else:
+            faint = tuple(round(0.55 * c + 0.45 * f) for c, f in zip(color, FLOOR[self.style], strict=True))
+            polyline(frame, camera, boundary, faint, max(1, self.thickness // 2), dash, closed=True)
+            self.text.draw(frame, zone.label, at, FAINT_INK)
 
     def _scale_bar(self, frame: np.ndarray, camera: Camera) -> None:
         """A bar of a round length (m) on the ground near the bottom-left corner, labelled."""

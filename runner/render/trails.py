@@ -2,7 +2,8 @@
 
 A trail is cut into chunks of `CHUNK` control ticks. The canvas (the floor with every complete chunk
 on it, chunk by chunk and robot by robot) is kept for a camera that does not move, and each frame
-adds only the chunk in progress; a moving camera, or time going back, redraws from the floor. Chunks
+adds only the chunk in progress; a moving camera, a floor that changed (a zone starting or ending to
+act: the caller's `floor_key`), or time going back, redraws from the floor. Chunks
 are always drawn in the same order and the same way, so a frame does not depend on where rendering
 started (a segment rendered by another process gives the same pixels).
 
@@ -50,16 +51,21 @@ class Trails:
         self.robots, self.thickness, self.lanes = robots, thickness, lanes
         self.dash = (4.0 * thickness, 3.0 * thickness)
         self._camera: Camera | None = None
+        self._floor_key: object = None
         self._canvas: np.ndarray | None = None
         self._chunks = 0
         self._projected: list[_Projected] = []
 
-    def image(self, floor: Callable[[Camera], np.ndarray], camera: Camera, t: float) -> np.ndarray:
-        """The floor with every trail up to time t (s): RGB (height, width, 3) uint8, a fresh array."""
+    def image(
+        self, floor: Callable[[Camera], np.ndarray], camera: Camera, t: float, floor_key: object = None
+    ) -> np.ndarray:
+        """The floor with every trail up to time t (s): RGB (height, width, 3) uint8, a fresh array.
+        `floor_key` names what the floor's picture depends on besides the camera."""
         ticks = min(last_tick(r.record["t"], t) for r in self.robots)
         complete = ticks // CHUNK
-        if camera is not self._camera or complete < self._chunks:
+        if camera is not self._camera or floor_key != self._floor_key or complete < self._chunks:
             self._camera, self._canvas, self._chunks = camera, floor(camera), 0
+            self._floor_key = floor_key
             self._projected = [
                 _Projected(r, camera, lane) for r, lane in zip(self.robots, self.lanes, strict=True)
             ]
