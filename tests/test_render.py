@@ -97,7 +97,12 @@ def test_hud_is_as_wide_at_every_instant_and_labels_its_quantities():
     assert hud._row(0, 0.12345, 29.5).split()[-3:] == ["12.3", "cm", "29.5"]
     # a converged robot still shows its error (in mm below 1 cm), in a field of the same width
     rows = [hud._row(0, e, 2.0) for e in (0.12345, 0.0042, 0.00996, 0.0099, 0.0, 99.9)]
-    assert [r.split()[-3:-1] for r in rows[1:5]] == [["4.2", "mm"], ["1.0", "cm"], ["9.9", "mm"], ["0.0", "mm"]]
+    assert [r.split()[-3:-1] for r in rows[1:5]] == [
+        ["4.2", "mm"],
+        ["1.0", "cm"],
+        ["9.9", "mm"],
+        ["0.0", "mm"],
+    ]
     assert len({len(r) for r in rows}) == 1
 
 
@@ -180,3 +185,27 @@ def test_a_tiny_covariance_ellipse_is_drawn_at_the_least_size():
     overlay._ellipse(frame, camera, overlay.robots[0], 1.0)
     left, top, right, bottom = _bbox(frame.any(axis=2))
     assert right - left >= 2 * 3 * 2 - 1 and bottom - top >= 2 * 3 * 2 - 1  # 3 line widths a semi-axis
+
+
+def test_each_zone_acts_over_the_windows_of_its_own_events():
+    def event(t, kind, phase, x, y):
+        return {"t": t, "robot": "robot", "kind": kind, "phase": phase, "label": kind, "x": x, "y": y}
+
+    events = (
+        event(1.0, "friction_patch", "start", 2.1, 0.0),  # beside the east patch (a wheel is on it)
+        event(1.5, "friction_patch", "end", 2.6, 0.0),
+        event(2.0, "friction_patch", "start", -2.0, 0.1),  # on the west one
+        event(2.4, "friction_patch", "end", -2.5, 0.1),
+        event(0.5, "payload", "start", 0.0, 1.0),  # never ends: acts to the end of the run
+    )
+    trace = synthetic_trace(events=events)
+    patch = {"type": "friction_patch", "longitudinal_friction": 0.1, "lateral_friction": 0.1}
+    trace.scenario["disturbances"] = [
+        {**patch, "zone": {"center": [-2.0, 0.0], "size": [0.5, 0.5]}},
+        {**patch, "zone": {"center": [2.5, 0.0], "size": [0.5, 0.5]}},
+        {"type": "payload", "mass": 2.0, "zone": {"center": [0.0, 1.0], "radius": 0.2}},
+    ]
+    west, east, payload = zones(trace)
+    assert west.active == ((2.0, 2.4),) and east.active == ((1.0, 1.5),)
+    assert [east.acts(t) for t in (0.9, 1.0, 1.49, 1.5)] == [False, True, True, False]
+    assert not payload.acts(0.4) and payload.acts(0.5) and payload.acts(2.99)
