@@ -39,7 +39,7 @@ class Hud:
         self.robots, self.mono = robots, mono
         self.actions = [a for a in actions if a.kind not in ARROWS]
         self.name_width = max(len(r.record.name) for r in robots)
-        header = f"  {'robot':<{self.name_width}}  {'e':>9}  g (1/m²)"
+        header = f"  {'robot':<{self.name_width}}  {'e':>6}     g (1/m²)"
         widest = [header, KEY, self._row(0, 99.9999, 999.9), self._row(0, 0.001, 0.0)]
         widest += [self._status(a, 9999, 9999) for a in self.actions]
         self.pad = mono.line // 2
