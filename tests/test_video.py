@@ -22,6 +22,7 @@ from runner.render.camera import (
     Rig,
     crop,
     fit,
+    ground_point,
     look_at,
     perspective,
     plan_view,
@@ -181,6 +182,16 @@ def test_plan_view_is_parallel_and_draws_robots_at_floor_scale():
             image = scene.photograph(camera).astype(int)
             sizes.append(int((image.min(axis=2) < 200).sum()))
     assert sizes[0] > 100 and abs(sizes[0] - sizes[1]) <= 0.05 * sizes[0]
+
+
+def test_ground_point_finds_the_ground_under_a_pixel_in_every_projection():
+    plan = plan_view(np.array([[-1.0, -1.0, 0.0], [1.0, 1.0, 0.15]]), *SMALL)
+    oblique = Rig(OBLIQUE[0], OBLIQUE[1], 2.5).camera((0.3, 0.0, 0.0), *SMALL)
+    for camera in (plan, oblique):
+        for point in ((0.2, -0.3, 0.0), (-0.6, 0.5, 0.0)):
+            (pixel,), _ = camera.project([point])
+            np.testing.assert_allclose(ground_point(camera, *pixel), point, atol=1e-9)
+    assert ground_point(Rig(*TOP_DOWN, 2.0).camera((0.0, 0.0, -5.0), *SMALL), 80, 60) is None  # behind
 
 
 def test_fit_keeps_the_box_inside_the_image():

@@ -221,12 +221,23 @@ def zoom(camera: Camera, points, margin: float) -> Camera:
 
 
 def ground_point(camera: Camera, u: float, v: float) -> np.ndarray | None:
-    """The point (3,) on the ground (z = 0) seen at pixel (u, v), m; None if that ray misses it."""
+    """The point (3,) on the ground (z = 0) seen at pixel (u, v), m; None if that ray misses it.
+
+    The ray is found in eye space, through the points seen at (u, v) 1 m and 2 m in front of the eye,
+    so it does not depend on how the projection maps depth (the plan view's does its own way)."""
     ndc = np.array([(u + 0.5) / camera.width * 2.0 - 1.0, 1.0 - (v + 0.5) / camera.height * 2.0])
-    inverse = np.linalg.inv(camera.projection @ camera.view)
-    near, far = (inverse @ np.array([ndc[0], ndc[1], z, 1.0]) for z in (-1.0, 1.0))
-    near, far = near[:3] / near[3], far[:3] / far[3]
-    if abs(far[2] - near[2]) < 1e-12 or (near[2] > 0) == (far[2] > 0):
+    p = camera.projection
+    points = []
+    for depth in (1.0, 2.0):
+        # clip_x - ndc_x clip_w = 0 and clip_y - ndc_y clip_w = 0, with z_eye = -depth: linear in x, y
+        rows = p[:2] - ndc[:, None] * p[3]
+        a, b = rows[:, :2], -(rows[:, 2] * -depth + rows[:, 3])
+        x, y = np.linalg.solve(a, b)
+        points.append(np.linalg.solve(camera.view, np.array([x, y, -depth, 1.0]))[:3])
+    near, far = points
+    if abs(far[2] - near[2]) < 1e-12:
         return None
     s = near[2] / (near[2] - far[2])
+    if s < -1.0:  # the ground is behind the eye
+        return None
     return near + s * (far - near)
