@@ -16,12 +16,23 @@ import pytest
 from pydantic import ValidationError
 
 from runner.assets import BUNDLED_URDF
-from runner.render.camera import OBLIQUE, TOP_DOWN, Rig, crop, fit, look_at, perspective, project
+from runner.render.camera import (
+    OBLIQUE,
+    TOP_DOWN,
+    Rig,
+    crop,
+    fit,
+    ground_point,
+    look_at,
+    perspective,
+    plan_view,
+    project,
+)
 from runner.render.compose import Composer
 from runner.render.overlay import painted_robots
 from runner.render.replay import TINY, ReplayScene
 from runner.render.trails import Trails
-from runner.render.video import VideoError, render_results_dir, render_video
+from runner.render.video import VideoError, _camera_for, render_results_dir, render_video
 from runner.scenario.video_config import VideoConfig
 from runner.sim.bullet import pybullet
 from runner.trace.derived import CHI2_2D_95, covariance_ellipse, frame_count, pose_at
@@ -117,9 +128,13 @@ def test_projection_of_the_target_is_the_image_centre_and_points_behind_are_flag
     assert in_front.tolist() == [True, True, True, False]
 
 
-def test_renderer_draws_a_world_point_at_its_projected_pixel_also_in_a_cropped_window():
+@pytest.mark.parametrize("view", ["oblique", "plan"])
+def test_renderer_draws_a_world_point_at_its_projected_pixel_also_in_a_cropped_window(view):
     point = (0.7, -0.4, 0.03)
-    camera = Rig(OBLIQUE[0], OBLIQUE[1], 2.5).camera((0.3, 0.0, 0.0), *SMALL)
+    if view == "plan":  # the orthographic plan view: PyBullet must draw with its depth row too
+        camera = plan_view(np.array([[-0.5, -1.0, 0.0], [1.5, 1.0, 0.15]]), *SMALL)
+    else:
+        camera = Rig(OBLIQUE[0], OBLIQUE[1], 2.5).camera((0.3, 0.0, 0.0), *SMALL)
     (expected,), _ = camera.project([point])
     x0, y0 = int(expected[0]) - 10, int(expected[1]) - 8
     window = crop(camera, x0, y0, x0 + 24, y0 + 20, scale=2)
@@ -153,6 +168,30 @@ def test_each_robot_body_takes_its_colour_and_its_wheels_stay_dark():
     dark = robot & (image.max(axis=2) < 60)
     orange = robot & (image[:, :, 0] > image[:, :, 2] + 60)
     assert blue.sum() > 0.5 * robot.sum() and dark.sum() > 20 and orange.sum() == 0
+
+
+def test_plan_view_is_parallel_and_draws_robots_at_floor_scale():
+    camera = plan_view(np.array([[-1.0, -1.0, 0.0], [1.0, 1.0, 0.15]]), *SMALL)
+    (a, b, c, d), _ = camera.project([(0.5, 0.2, 0.0), (0.5, 0.2, 0.15), (-0.9, 0.8, 0.0), (-0.9, 0.8, 0.15)])
+    np.testing.assert_allclose([a, c], [b, d], atol=1e-9)  # height does not move a point: a plan
+    trace = synthetic_trace()
+    with ReplayScene(trace.scenario) as scene:
+        sizes = []
+        for x in (-0.7, 0.7):  # the same robot at the centre and near the edge: the same size
+            scene.place([(np.array([x, 0.0, 0.05]), np.array([0.0, 0.0, 0.0, 1.0]))], [None])
+            image = scene.photograph(camera).astype(int)
+            sizes.append(int((image.min(axis=2) < 200).sum()))
+    assert sizes[0] > 100 and abs(sizes[0] - sizes[1]) <= 0.05 * sizes[0]
+
+
+def test_ground_point_finds_the_ground_under_a_pixel_in_every_projection():
+    plan = plan_view(np.array([[-1.0, -1.0, 0.0], [1.0, 1.0, 0.15]]), *SMALL)
+    oblique = Rig(OBLIQUE[0], OBLIQUE[1], 2.5).camera((0.3, 0.0, 0.0), *SMALL)
+    for camera in (plan, oblique):
+        for point in ((0.2, -0.3, 0.0), (-0.6, 0.5, 0.0)):
+            (pixel,), _ = camera.project([point])
+            np.testing.assert_allclose(ground_point(camera, *pixel), point, atol=1e-9)
+    assert ground_point(Rig(*TOP_DOWN, 2.0).camera((0.0, 0.0, -5.0), *SMALL), 80, 60) is None  # behind
 
 
 def test_fit_keeps_the_box_inside_the_image():
@@ -363,3 +402,25 @@ def test_cli_writes_video_and_figures_and_no_video_writes_none(tmp_path):
     assert not list((tmp_path / "b" / "tiny").glob("*.mp4")) and not list(
         (tmp_path / "b" / "tiny").glob("*.png")
     )
+
+
+def test_a_zone_is_drawn_strongly_only_while_it_acts_in_every_segment(tmp_path):
+    def event(t, phase):
+        label = "friction 0.02/0.006" + (" ends" if phase == "end" else "")
+        return {"t": t, "robot": "robot", "kind": "friction_patch", "phase": phase, "label": label,
+                "x": 0.1, "y": 0.0}  # fmt: skip
+
+    trace = synthetic_trace(events=(event(1.0, "start"), event(2.2, "end")))
+    patch = {"center": [0.0, 0.0], "size": [0.5, 0.5]}  # inside the circle: no trail crosses it
+    trace.scenario["disturbances"] = [
+        {"type": "friction_patch", "zone": patch, "longitudinal_friction": 0.02, "lateral_friction": 0.006}
+    ]
+    config = VideoConfig(size=(320, 240), jobs=2)  # 2 s segments: the window spans two, in two processes
+    render_video(trace, tmp_path / "zone.mp4", config=config)
+    _, frames = decode(tmp_path / "zone.mp4")
+    ((u, v),), _ = _camera_for(trace, config)(0.0).project([(0.0, 0.0, 0.0)])
+    centre = frames[:, round(v) - 1 : round(v) + 2, round(u) - 1 : round(u) + 2].mean(axis=(1, 2))
+    before, during, after = centre[15], centre[[45, 62]], centre[80]  # t = 0.5, 1.5 and 2.07, 2.67 s
+    assert np.abs(before - after).max() < 4  # not acting: the plain floor inside the outline
+    for colour in during:
+        assert np.abs(colour - before).max() > 20 and colour[2] > colour[0] + 10  # filled, bluish
