@@ -17,6 +17,7 @@ included), 130 stopped by SIGINT (Ctrl-C), 143 stopped by SIGTERM.
 from __future__ import annotations
 
 import argparse
+import functools
 import glob
 import json
 import os
@@ -61,6 +62,14 @@ def _parser() -> argparse.ArgumentParser:
             default=os.cpu_count() or 1,
             help="worker processes (default: one per core)",
         )
+        cmd.add_argument(
+            "--backend", choices=("local", "ray"), default="local",
+            help="where runs run: local worker processes (default) or Ray tasks (pip install '.[ray]')",
+        )  # fmt: skip
+        cmd.add_argument(
+            "--address", metavar="ADDRESS",
+            help="with --backend ray: join this Ray cluster ('auto', HOST:PORT; default: start a local Ray)",
+        )  # fmt: skip
         cmd.add_argument(
             "--seeds", type=_positive, default=None, help="seeds per variant (default: the scenario's)"
         )
@@ -222,6 +231,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{path}: ok" + (f" ({len(variants)} variants)" if len(variants) > 1 else ""))
     if args.command == "lint" or status != EXIT_OK:
         return status
+    if getattr(args, "address", None) and args.backend != "ray":
+        print("--address is for --backend ray", file=sys.stderr)
+        return EXIT_INVALID
     if not loaded:
         print(f"nothing to run: no scenario files in {' '.join(args.paths)}", file=sys.stderr)
         return EXIT_INVALID
@@ -252,6 +264,16 @@ def _batch(args, loaded) -> int:
     from runner.report.formats import json_report, junit, markdown, table, write_report
     from runner.results import remove_stale_staging
 
+    run = run_jobs
+    if args.backend == "ray":  # Ray loads only for a Ray batch (an optional extra)
+        from runner.batch.ray_backend import RayMissing, require_ray, run_ray
+
+        try:
+            require_ray()
+        except RayMissing as exc:
+            print(exc, file=sys.stderr)
+            return EXIT_INVALID
+        run = functools.partial(run_ray, address=args.address)
     stale = remove_stale_staging(args.out)
     if stale:
         print(
@@ -260,7 +282,7 @@ def _batch(args, loaded) -> int:
         )
     scenarios = [scenario for _, scenario in loaded]
     with stop_request() as stop:
-        results = run_jobs(
+        results = run(
             jobs_for(scenarios, args.seeds, args.out),
             args.jobs,
             stop,

@@ -85,6 +85,43 @@ def write_results(
     return out_dir
 
 
+def write_folder(out_dir: Path, files: dict[str, bytes], argv: list[str] | None = None) -> Path:
+    """Write the results folder `out_dir` from its files ({relative POSIX path: bytes}, as a run made
+    elsewhere wrote them: see runner.batch.ray_backend), staged and swapped in as `write_results` does.
+
+    With `argv`, run.json records that command line (the one that asked for the run) instead of the
+    one of the process that ran it.
+    """
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    staging = out_dir.with_name(f".{out_dir.name}.partial-{os.getpid()}")
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    try:
+        for name, content in files.items():
+            parts = Path(name).parts
+            if Path(name).is_absolute() or ".." in parts or not parts:
+                raise ValueError(f"a results file outside its folder: {name!r}")
+            path = staging.joinpath(*parts)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(content)
+        if argv is not None and "run.json" in files:
+            info = json.loads(files["run.json"])
+            _write_json(staging / "run.json", {**info, "argv": portable_argv(argv)})
+        _swap_in(staging, out_dir)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return out_dir
+
+
+def folder_files(folder: Path) -> dict[str, bytes]:
+    """Every file under `folder` with its bytes, by relative POSIX path (what `write_folder` takes)."""
+    folder = Path(folder)
+    return {
+        p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()
+    }
+
+
 def _swap_in(staging: Path, target: Path) -> None:
     old = target.with_name(f".{target.name}.old-{os.getpid()}")
     if target.exists():

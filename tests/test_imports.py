@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-HEAVY = ("pybullet", "cv2", "matplotlib", "filterpy", "scipy")
+HEAVY = ("pybullet", "cv2", "matplotlib", "filterpy", "scipy", "ray")
 
 # Run in order in one fresh interpreter; after each step, the heavy modules loaded so far. Steps are
 # cumulative, so the first step that shows a module is the one that loaded it.

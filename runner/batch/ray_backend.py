@@ -1,0 +1,119 @@
+"""The batch on Ray: each job (a variant at one seed) is one Ray task, on this machine or a cluster.
+
+The same contract as the local pool (`runner.batch.jobs.run_jobs`): jobs in, results in job order,
+`on_done` hears each as it comes, a stop request leaves the rest undone. A task runs its job in a
+temporary folder on its worker and sends back the JobResult with the folder's files as bytes; this
+process (the driver) writes every results folder, staged and swapped in as a local run does
+(`runner.results.write_folder`), so workers need no shared file system. A job that crashes or
+diverges comes back as a failed JobResult as it would locally; a task whose worker dies (killed,
+out of memory, its node lost) is a "died" result with Ray's reason.
+
+Ray is an optional extra (`pip install '.[ray]'`) and is imported only here, only when called.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+from runner.batch.jobs import Job, JobResult, run_job
+from runner.batch.signals import StopRequest
+from runner.progress import bar
+from runner.results import folder_files, write_folder
+
+#: How often the driver looks for a stop request while it waits for tasks, s.
+POLL = 0.25
+INSTALL_HINT = "the Ray backend needs Ray: pip install 'diffdrive-runner[ray]' (or pip install '.[ray]')"
+
+
+class RayMissing(RuntimeError):
+    """Ray is not installed."""
+
+
+def require_ray():
+    """The `ray` module, or RayMissing with the one line that says how to install it."""
+    try:
+        import ray
+    except ImportError as exc:
+        raise RayMissing(INSTALL_HINT) from exc
+    return ray
+
+
+def run_on_worker(job: Job) -> tuple[JobResult, dict[str, bytes] | None]:
+    """A Ray task's body: run `job` in a temporary folder; its result and the folder's files (None: none)."""
+    if job.out_root is None:
+        return run_job(job), None
+    with tempfile.TemporaryDirectory(prefix="runner-ray-") as tmp:
+        result = run_job(dataclasses.replace(job, out_root=Path(tmp), show_progress=False))
+        files = folder_files(Path(result.out_dir)) if result.out_dir else None
+    return dataclasses.replace(result, out_dir=None), files
+
+
+def run_ray(
+    jobs: list[Job],
+    workers: int,
+    stop: StopRequest,
+    on_done: Callable[[JobResult], None] | None = None,
+    address: str | None = None,
+) -> list[JobResult]:
+    """Run jobs as Ray tasks; the results in job order (after a stop request, the finished ones).
+
+    Without `address`, and unless Ray is already initialised in this process, a local Ray of
+    `workers` CPUs is started for the batch and shut down after it; `address` ("auto", or a
+    cluster's "HOST:PORT" or "ray://HOST:PORT") joins an existing Ray instead.
+    """
+    ray = require_ray()
+    started = not ray.is_initialized()
+    if started:
+        local = {"num_cpus": workers} if address is None else {}
+        ray.init(address=address, include_dashboard=False, log_to_driver=False, **local)
+    task = ray.remote(num_cpus=1, max_retries=0)(run_on_worker)
+    done: dict[int, JobResult] = {}
+    pending = {}
+    try:
+        pending = {task.remote(job): index for index, job in enumerate(jobs)}
+        with bar(len(jobs), "runs", "run") as update:
+            while pending and stop.signum is None:
+                ready, _ = ray.wait(list(pending), num_returns=1, timeout=POLL)
+                for ref in ready:
+                    index = pending.pop(ref)
+                    _finish(ray, ref, jobs[index], index, done, on_done)
+                    if update:
+                        update(len(done))
+    finally:
+        if pending:  # stopped: a run already back counts if it finished; the others are cancelled
+            ready, _ = ray.wait(list(pending), num_returns=len(pending), timeout=0)
+            for ref in ready:
+                index = pending.pop(ref)
+                _finish(ray, ref, jobs[index], index, done, on_done, only_finished=True)
+            for ref in pending:
+                ray.cancel(ref, force=True)
+        if started:
+            ray.shutdown()
+    return [done[i] for i in sorted(done)]
+
+
+def _finish(ray, ref, job: Job, index: int, done: dict, on_done, only_finished: bool = False) -> None:
+    """Take a task's outcome: write its folder here, record its result and tell `on_done`."""
+    try:
+        result, files = ray.get(ref)
+    except ray.exceptions.RayTaskError as exc:  # run_job itself failed (it catches the run's errors)
+        result, files = _failed(job, "crashed", f"crashed: {exc.cause!r}" if exc.cause else str(exc)), None
+    except ray.exceptions.RayError as exc:  # the worker, its node or the object is gone
+        result, files = _failed(job, "died", f"its Ray worker died: {type(exc).__name__}"), None
+    if only_finished and result.kind != "finished":
+        return
+    if files is not None and job.out_root is not None:
+        out = write_folder(job.out_root / job.scenario.name, files, argv=sys.argv)
+        result = dataclasses.replace(result, out_dir=str(out))
+    done[index] = result
+    if on_done:
+        on_done(result)
+
+
+def _failed(job: Job, kind: str, reason: str) -> JobResult:
+    scenario = job.scenario
+    return JobResult(scenario.name, job.group, scenario.seed, kind, None, reason, 0.0, None)

@@ -1,0 +1,111 @@
+"""The batch on Ray (`--backend ray`): the same bytes, the same failures and the same JUnit as a local batch.
+
+One local Ray of 2 CPUs serves the whole module (starting one costs seconds).
+"""
+
+import re
+import sys
+
+import pytest
+
+from runner.batch.jobs import jobs_for
+from runner.cli import main
+from runner.scenario.schema import load_scenario
+
+SCENARIO = """
+name: sweep
+duration: 1.5
+robot:
+  initial_pose: {x: 1.3, y: 0.0, theta: 1.5707963}
+path: {type: circle, radius: 1.0, period: 20}
+controller: {g_init: 30, mu: 0.3}
+seeds: 2
+matrix:
+  controller.mu: [0.1, 0.3]
+"""
+# Diverged at t = 0: the robot starts outside its bounds.
+AWAY = """
+name: away
+duration: 1.5
+robot:
+  initial_pose: {x: 1.3, y: 0.0, theta: 1.5707963}
+path: {type: circle, radius: 1.0, period: 20}
+guards: {bounds: 0.1}
+"""
+
+
+def test_without_ray_the_backend_is_a_one_line_usage_error(tmp_path, monkeypatch, capsys):
+    (tmp_path / "s.yaml").write_text(SCENARIO)
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
+    code = main([str(tmp_path / "s.yaml"), "--backend", "ray", "--out", str(tmp_path / "out"), "--no-video"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1 and "pip install" in err and "[ray]" in err
+    assert not (tmp_path / "out" / "sweep__controller.mu=0.1__seed=1").exists()
+
+
+def test_address_without_the_ray_backend_is_a_usage_error(tmp_path, capsys):
+    (tmp_path / "s.yaml").write_text(SCENARIO)
+    assert main([str(tmp_path / "s.yaml"), "--address", "auto", "--out", str(tmp_path / "out")]) == 2
+    assert "--backend ray" in capsys.readouterr().err
+
+
+ray = pytest.importorskip("ray", reason="Ray is an optional extra: pip install '.[ray]'")
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield
+    ray.shutdown()
+
+
+def times_out(text: str) -> str:
+    return re.sub(r'time="[^"]*"', 'time=""', text)
+
+
+def test_a_ray_batch_writes_the_bytes_of_a_local_one_and_reports_a_failure_alike(local_ray, tmp_path, capsys):
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    (suite / "sweep.yaml").write_text(SCENARIO)
+    (suite / "away.yaml").write_text(AWAY)
+    outs = {}
+    for backend, flags in (("local", ["--jobs", "1"]), ("ray", ["--backend", "ray"])):
+        out, junit = tmp_path / backend, tmp_path / f"{backend}.xml"
+        args = [str(suite), *flags, "--out", str(out), "--junit", str(junit), "--no-video", "--no-figures"]
+        assert main(args) == 1  # `away` diverged
+        outs[backend] = (out, times_out(junit.read_text()), capsys.readouterr().out)
+    (local, local_junit, local_lines), (remote, ray_junit, ray_lines) = outs["local"], outs["ray"]
+
+    names = sorted(p.name for p in local.iterdir() if p.name.startswith("sweep"))
+    assert len(names) == 4 and names == sorted(p.name for p in remote.iterdir() if p.name.startswith("sweep"))
+    for name in names:
+        for file in ("metrics.json", "timeseries.csv"):
+            assert (remote / name / file).read_bytes() == (local / name / file).read_bytes(), (name, file)
+        tree = sorted(p.relative_to(remote / name).as_posix() for p in (remote / name).rglob("*"))
+        assert tree == sorted(p.relative_to(local / name).as_posix() for p in (local / name).rglob("*"))
+    assert ray_junit == local_junit
+    away = [re.sub(r"^away: [0-9.]+ s: | -> .*$", "", line) for line in (local_lines + ray_lines).splitlines()
+            if line.startswith("away: ")]  # fmt: skip
+    assert len(away) == 2 and away[0] == away[1] and "left the bounds" in away[0]
+    assert re.search(r"^away\s+robot\s.*failed$", ray_lines, re.M)
+    for name in names:  # a progress line per finished run, naming its folder on the driver
+        assert f"{name}: " in ray_lines and f"-> {remote / name}/" in ray_lines
+    assert not [p for p in remote.iterdir() if p.name.startswith(".")]  # no staging left
+
+
+def test_a_task_whose_worker_dies_is_a_died_result(local_ray, tmp_path):
+    from runner.batch.ray_backend import _finish
+
+    (tmp_path / "away.yaml").write_text(AWAY)
+    job = jobs_for([load_scenario(tmp_path / "away.yaml")], None, tmp_path / "out")[0]
+
+    @ray.remote(max_retries=0)
+    def killed():
+        import os
+
+        os._exit(9)
+
+    done, heard = {}, []
+    _finish(ray, killed.remote(), job, 0, done, heard.append)
+    assert done[0].kind == "died" and "worker died" in done[0].failure and heard == [done[0]]
+    assert not (tmp_path / "out").exists()
