@@ -14,13 +14,14 @@ Ray is an optional extra (`pip install '.[ray]'`) and is imported only here, onl
 from __future__ import annotations
 
 import dataclasses
+import signal
 import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 from runner.batch.jobs import Job, JobResult, run_job
-from runner.batch.signals import StopRequest
+from runner.batch.signals import SIGNALS, StopRequest
 from runner.progress import bar
 from runner.results import folder_files, write_folder
 
@@ -69,7 +70,10 @@ def run_ray(
     started = not ray.is_initialized()
     if started:
         local = {"num_cpus": workers} if address is None else {}
+        ours = {sig: signal.getsignal(sig) for sig in SIGNALS}
         ray.init(address=address, include_dashboard=False, log_to_driver=False, **local)
+        for sig, handler in ours.items():  # Ray sets its own (SIGTERM: exit 1, no reports)
+            signal.signal(sig, handler)
     task = ray.remote(num_cpus=1, max_retries=0)(run_on_worker)
     done: dict[int, JobResult] = {}
     pending = {}
