@@ -109,3 +109,44 @@ def test_a_task_whose_worker_dies_is_a_died_result(local_ray, tmp_path):
     _finish(ray, killed.remote(), job, 0, done, heard.append)
     assert done[0].kind == "died" and "worker died" in done[0].failure and heard == [done[0]]
     assert not (tmp_path / "out").exists()
+
+
+def test_sigterm_cancels_the_outstanding_tasks_and_keeps_what_finished(local_ray, tmp_path):
+    """In a process of its own (with its own local Ray), as a CI job would stop it."""
+    import json
+    import signal
+    import subprocess
+
+    longer = SCENARIO.replace("duration: 1.5", "duration: 4").replace("seeds: 2", "seeds: 4")
+    (tmp_path / "s.yaml").write_text(longer)
+    out, summary = tmp_path / "out", tmp_path / "s.json"
+    command = [
+        sys.executable,
+        "-m",
+        "runner.cli",
+        str(tmp_path / "s.yaml"),
+        "--backend",
+        "ray",
+        "--jobs",
+        "2",
+        "--out",
+        str(out),
+        "--json",
+        str(summary),
+        "--no-video",
+        "--no-figures",
+    ]
+    batch = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        first = batch.stdout.readline()  # the first finished run's line
+        batch.send_signal(signal.SIGTERM)
+        rest = batch.communicate(timeout=60)[0]
+    finally:
+        batch.kill()
+    assert batch.returncode == 143 and " s: " in first, first + rest
+    report = json.loads(summary.read_text())
+    assert report["exit_code"] == 143 and [row["status"] for row in report["rows"]] == ["not run"] * 2
+    finished = [p for p in out.iterdir() if p.name.startswith("sweep")]
+    assert 1 <= len(finished) < 8 and len(finished) == first.count(" s: ") + rest.count(" s: ")
+    assert all((p / "metrics.json").is_file() for p in finished)
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no staging left
