@@ -120,22 +120,9 @@ def test_sigterm_cancels_the_outstanding_tasks_and_keeps_what_finished(local_ray
     longer = SCENARIO.replace("duration: 1.5", "duration: 4").replace("seeds: 2", "seeds: 4")
     (tmp_path / "s.yaml").write_text(longer)
     out, summary = tmp_path / "out", tmp_path / "s.json"
-    command = [
-        sys.executable,
-        "-m",
-        "runner.cli",
-        str(tmp_path / "s.yaml"),
-        "--backend",
-        "ray",
-        "--jobs",
-        "2",
-        "--out",
-        str(out),
-        "--json",
-        str(summary),
-        "--no-video",
-        "--no-figures",
-    ]
+    flags = ["--backend", "ray", "--jobs", "2", "--no-video", "--no-figures"]
+    command = [sys.executable, "-m", "runner.cli", str(tmp_path / "s.yaml"), *flags]
+    command += ["--out", str(out), "--json", str(summary)]
     batch = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         first = batch.stdout.readline()  # the first finished run's line
