@@ -4,7 +4,8 @@ The same contract as the local pool (`runner.batch.jobs.run_jobs`): jobs in, res
 `on_done` hears each as it comes, a stop request leaves the rest undone. A task runs its job in a
 temporary folder on its worker and sends back the JobResult with the folder's files as bytes; this
 process (the driver) writes every results folder, staged and swapped in as a local run does
-(`runner.results.write_folder`), so workers need no shared file system. A job that crashes or
+(`runner.results.write_folder`), so workers need no shared file system: the robots' URDF files
+travel with the task (a URDF's meshes do not: keep them at one path on every machine). A job that crashes or
 diverges comes back as a failed JobResult as it would locally; a task whose worker dies (killed,
 out of memory, its node lost) is a "died" result with Ray's reason.
 
@@ -43,14 +44,30 @@ def require_ray():
     return ray
 
 
-def run_on_worker(job: Job) -> tuple[JobResult, dict[str, bytes] | None]:
-    """A Ray task's body: run `job` in a temporary folder; its result and the folder's files (None: none)."""
-    if job.out_root is None:
-        return run_job(job), None
+def run_on_worker(job: Job, urdfs: dict[str, bytes]) -> tuple[JobResult, dict[str, bytes] | None]:
+    """A Ray task's body: run `job` in a temporary folder; its result and the folder's files (None: none).
+
+    `urdfs` are the robots' URDF files by the driver's path: the worker writes them into the folder
+    too (under their own file names, so the results folder's `robots/` is the same) and runs those.
+    """
     with tempfile.TemporaryDirectory(prefix="runner-ray-") as tmp:
-        result = run_job(dataclasses.replace(job, out_root=Path(tmp), show_progress=False))
+        here = {}
+        for k, (source, content) in enumerate(sorted(urdfs.items())):
+            path = Path(tmp, "urdf", str(k), Path(source).name)
+            path.parent.mkdir(parents=True)
+            path.write_bytes(content)
+            here[source] = str(path)
+        robots = [robot.model_copy(update={"urdf": here[robot.urdf]}) for robot in job.scenario.robots]
+        scenario = job.scenario.model_copy(update={"robots": robots})
+        out_root = None if job.out_root is None else Path(tmp, "out")
+        result = run_job(dataclasses.replace(job, scenario=scenario, out_root=out_root, show_progress=False))
         files = folder_files(Path(result.out_dir)) if result.out_dir else None
     return dataclasses.replace(result, out_dir=None), files
+
+
+def _urdfs(job: Job) -> dict[str, bytes]:
+    """The job's URDF files, read here (the driver): workers need not have them."""
+    return {robot.urdf: Path(robot.urdf).read_bytes() for robot in job.scenario.robots}
 
 
 def run_ray(
@@ -78,7 +95,7 @@ def run_ray(
     done: dict[int, JobResult] = {}
     pending = {}
     try:
-        pending = {task.remote(job): index for index, job in enumerate(jobs)}
+        pending = {task.remote(job, _urdfs(job)): index for index, job in enumerate(jobs)}
         with bar(len(jobs), "runs", "run") as update:
             while pending and stop.signum is None:
                 ready, _ = ray.wait(list(pending), num_returns=1, timeout=POLL)
