@@ -264,16 +264,16 @@ def _batch(args, loaded) -> int:
     from runner.report.formats import json_report, junit, markdown, table, write_report
     from runner.results import remove_stale_staging
 
-    run = run_jobs
+    run, unavailable = run_jobs, ()
     if args.backend == "ray":  # Ray loads only for a Ray batch (an optional extra)
-        from runner.batch.ray_backend import RayMissing, require_ray, run_ray
+        from runner.batch.ray_backend import RayMissing, RayUnavailable, require_ray, run_ray
 
         try:
             require_ray()
         except RayMissing as exc:
             print(exc, file=sys.stderr)
             return EXIT_INVALID
-        run = functools.partial(run_ray, address=args.address)
+        run, unavailable = functools.partial(run_ray, address=args.address), (RayUnavailable,)
     stale = remove_stale_staging(args.out)
     if stale:
         print(
@@ -282,12 +282,16 @@ def _batch(args, loaded) -> int:
         )
     scenarios = [scenario for _, scenario in loaded]
     with stop_request() as stop:
-        results = run(
-            jobs_for(scenarios, args.seeds, args.out),
-            args.jobs,
-            stop,
-            lambda r: print(_job_line(r), flush=True),
-        )
+        try:
+            results = run(
+                jobs_for(scenarios, args.seeds, args.out),
+                args.jobs,
+                stop,
+                lambda r: print(_job_line(r), flush=True),
+            )
+        except unavailable as exc:  # nothing ran
+            print(exc, file=sys.stderr)
+            return EXIT_INVALID
         if stop.signum is None:
             for folder in sorted({p.parent for p in comparison_figures(scenarios, results, args.out)}):
                 print(f"comparison figures -> {folder}/")

@@ -49,6 +49,16 @@ def test_address_without_the_ray_backend_is_a_usage_error(tmp_path, capsys):
     assert "--backend ray" in capsys.readouterr().err
 
 
+def test_a_ray_cluster_that_is_not_there_is_a_one_line_usage_error(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("ray", reason="Ray is an optional extra: pip install '.[ray]'")
+    (tmp_path / "s.yaml").write_text(SCENARIO)
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    args = [str(tmp_path / "s.yaml"), "--backend", "ray", "--address", "auto", "--out", str(tmp_path / "out")]
+    assert main(args) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if "cannot join Ray" in line]
+    assert len(err) == 1 and "auto" in err[0]
+
+
 ray = pytest.importorskip("ray", reason="Ray is an optional extra: pip install '.[ray]'")
 
 

@@ -31,7 +31,11 @@ POLL = 0.25
 INSTALL_HINT = "the Ray backend needs Ray: pip install 'diffdrive-runner[ray]' (or pip install '.[ray]')"
 
 
-class RayMissing(RuntimeError):
+class RayUnavailable(RuntimeError):
+    """No Ray to run on: not installed, or the cluster asked for cannot be joined."""
+
+
+class RayMissing(RayUnavailable):
     """Ray is not installed."""
 
 
@@ -88,7 +92,10 @@ def run_ray(
     if started:
         local = {"num_cpus": workers} if address is None else {}
         ours = {sig: signal.getsignal(sig) for sig in SIGNALS}
-        ray.init(address=address, include_dashboard=False, log_to_driver=False, **local)
+        try:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False, **local)
+        except ConnectionError as exc:  # `--address auto` with no Ray running, say
+            raise RayUnavailable(f"cannot join Ray at {address}: {exc}") from exc
         for sig, handler in ours.items():  # Ray sets its own (SIGTERM: exit 1, no reports)
             signal.signal(sig, handler)
     task = ray.remote(num_cpus=1, max_retries=0)(run_on_worker)
