@@ -5,9 +5,9 @@ The same contract as the local pool (`runner.batch.jobs.run_jobs`): jobs in, res
 temporary folder on its worker and sends back the JobResult with the folder's files as bytes; this
 process (the driver) writes every results folder, staged and swapped in as a local run does
 (`runner.results.write_folder`), so workers need no shared file system: the robots' URDF files
-travel with the task (a URDF's meshes do not: keep them at one path on every machine). A job that crashes or
-diverges comes back as a failed JobResult as it would locally; a task whose worker dies (killed,
-out of memory, its node lost) is a "died" result with Ray's reason.
+travel with the task (a URDF's meshes do not: keep them at one path on every machine). A job that
+crashes or diverges comes back as a failed JobResult as it would locally; a task whose worker dies
+(killed, out of memory, its node lost) is a "died" result naming Ray's error.
 
 Ray is an optional extra (`pip install '.[ray]'`) and is imported only here, only when called.
 """
