@@ -31,8 +31,6 @@ import yaml
 from runner.errors import ScenarioError
 from runner.progress import bar
 from runner.render.quiet import VERBOSE_ENV
-from runner.scenario.schema import load_scenarios
-from runner.scenario.user_schema import user_schema
 from runner.scenario.yamlsource import ReadLimits
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
@@ -202,12 +200,16 @@ def main(argv: list[str] | None = None) -> int:
     if getattr(args, "verbose", False):
         os.environ[VERBOSE_ENV] = "1"  # read by every process that loads PyBullet's renderer, workers too
     if args.command == "schema":
+        from runner.scenario.user_schema import user_schema
+
         print(json.dumps(user_schema(), indent=2))
         return EXIT_OK
     if args.command == "render":
         return _render(args)
     if args.command == "report":
         return _report(args)
+    from runner.scenario.schema import load_scenarios  # pydantic's models: not for --help
+
     overrides = list(args.overrides)
     if args.command != "lint":
         overrides += _video_overrides(args) + (["figures=false"] if args.no_figures else [])
