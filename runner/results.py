@@ -12,7 +12,8 @@ import platform
 import re
 import shutil
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from importlib.metadata import version
 from pathlib import Path
@@ -63,12 +64,7 @@ def write_results(
     `extras(folder)` may add files (video, figures), and entries to `run_info`, before the folder is
     swapped in. The folder is portable: it names no absolute path (see runner.trace.portable).
     """
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = out_dir.with_name(f".{out_dir.name}.partial-{os.getpid()}")
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir()
-    try:
+    with _staged(Path(out_dir)) as staging:
         scenario = portable_scenario(trace.scenario, staging)
         trace.write_csv(staging / "timeseries.csv")
         replace(trace, scenario=scenario).save_npz(staging / "trace.npz")
@@ -79,10 +75,7 @@ def write_results(
         if extras is not None:
             extras(staging)
         _write_json(staging / "run.json", run_info)  # last: extras may add to it (the video's timing)
-        _swap_in(staging, out_dir)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
-    return out_dir
+    return Path(out_dir)
 
 
 def write_folder(out_dir: Path, files: dict[str, bytes], argv: list[str] | None = None) -> Path:
@@ -92,12 +85,7 @@ def write_folder(out_dir: Path, files: dict[str, bytes], argv: list[str] | None 
     With `argv`, run.json records that command line (the one that asked for the run) instead of the
     one of the process that ran it.
     """
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = out_dir.with_name(f".{out_dir.name}.partial-{os.getpid()}")
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir()
-    try:
+    with _staged(Path(out_dir)) as staging:
         for name, content in files.items():
             parts = Path(name).parts
             if Path(name).is_absolute() or ".." in parts or not parts:
@@ -108,10 +96,7 @@ def write_folder(out_dir: Path, files: dict[str, bytes], argv: list[str] | None 
         if argv is not None and "run.json" in files:
             info = json.loads(files["run.json"])
             _write_json(staging / "run.json", {**info, "argv": portable_argv(argv)})
-        _swap_in(staging, out_dir)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
-    return out_dir
+    return Path(out_dir)
 
 
 def folder_files(folder: Path) -> dict[str, bytes]:
@@ -120,6 +105,21 @@ def folder_files(folder: Path) -> dict[str, bytes]:
     return {
         p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()
     }
+
+
+@contextmanager
+def _staged(out_dir: Path) -> Iterator[Path]:
+    """A hidden staging folder beside `out_dir`, swapped in for it when the block completes and
+    removed in any case, so an interrupted write never leaves a half folder that looks whole."""
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    staging = out_dir.with_name(f".{out_dir.name}.partial-{os.getpid()}")
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    try:
+        yield staging
+        _swap_in(staging, out_dir)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def _swap_in(staging: Path, target: Path) -> None:
