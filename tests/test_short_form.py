@@ -137,6 +137,11 @@ def test_set_beyond_the_one_robot_is_refused(write_yaml):
             "duration: 2\nrobots:\n  - path: {type: line, speed: 0.3}\n    radius: 1\n",
             "robots[0].radius: belongs in robots[i].path or in disturbances[i].zone, not here",
         ),
+        (
+            "duration: 2\nrobot: {initial_pose: {x: 1}}\nrobots:\n  - path: {type: line, speed: 0.3}\n",
+            "robot: is the one-robot short form, which cannot stand beside robots:"
+            " (move its keys into an item)",
+        ),
     ],
 )
 def test_a_misplaced_key_is_told_where_it_belongs(write_yaml, text, message):
@@ -148,3 +153,11 @@ def test_a_misplaced_key_is_told_where_it_belongs(write_yaml, text, message):
 def test_a_typo_still_gets_a_suggestion(write_yaml):
     with pytest.raises(ScenarioError, match=r"robot.sensor: unknown key; did you mean 'sensors'\?"):
         load_scenario(write_yaml(SHORT + "  sensor: {}\n"))
+
+
+def test_an_empty_robots_list_beside_short_form_keys_is_an_error_not_a_crash(write_yaml):
+    # Found by the slow fuzz: an empty `robots:` over a base in the short form raised IndexError.
+    write_yaml(SHORT, "base.yaml")
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write_yaml("extends: base.yaml\nrobots: []\n"))
+    assert any("robots: list should have at least 1 item" in p for p in info.value.problems)

@@ -17,9 +17,12 @@ _MAX_PLACES = 3  # a key allowed in more places than this (`type`, `rate`) is no
 def misplaced(places: dict, data: dict, mapping: Loc, key: str, short_form: bool) -> str | None:
     """The message for `key`, unknown in the mapping at `mapping` of the expanded data, if it belongs
     elsewhere; None when it belongs nowhere (a typo)."""
-    robot = data.get("robots", [None])[0] if isinstance(data.get("robots"), list) else None
+    robots = data.get("robots")
+    robot = robots[0] if isinstance(robots, list) and robots else None
     if short_form and mapping == () and isinstance(robot, dict) and key in robot:
         return f"given both here and in robot.{key}: write it once"
+    if not short_form and mapping == () and key == "robot":
+        return "is the one-robot short form, which cannot stand beside robots: (move its keys into an item)"
     here = _generic(mapping)
     elsewhere = [p for p in places.get(key, ()) if p != here]
     if not elsewhere or len(elsewhere) > _MAX_PLACES:
