@@ -215,6 +215,10 @@ def main(argv: list[str] | None = None) -> int:
         overrides += _video_overrides(args) + (["figures=false"] if args.no_figures else [])
     loaded, status = [], EXIT_OK
     files = scenario_files(args.paths, None if args.command == "lint" else args.out)
+    if not files:
+        verb = "to check" if args.command == "lint" else "to run"
+        print(f"nothing {verb}: no scenario files in {' '.join(args.paths)}", file=sys.stderr)
+        return EXIT_INVALID
     for path in files:
         warnings: list[str] = []
         try:
@@ -235,9 +239,6 @@ def main(argv: list[str] | None = None) -> int:
         return status
     if getattr(args, "address", None) and args.backend != "ray":
         print("--address is for --backend ray", file=sys.stderr)
-        return EXIT_INVALID
-    if not loaded:
-        print(f"nothing to run: no scenario files in {' '.join(args.paths)}", file=sys.stderr)
         return EXIT_INVALID
     try:
         return _batch(args, loaded)

@@ -170,6 +170,12 @@ def test_nothing_to_run_exits_2(tmp_path, capsys, paths):
     assert "nothing to run" in capsys.readouterr().err
 
 
+def test_lint_of_nothing_exits_2(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    assert main(["lint", str(tmp_path / "empty")]) == 2
+    assert "nothing to check: no scenario files in" in capsys.readouterr().err
+
+
 def test_a_seed_count_below_one_is_a_usage_error(suite, tmp_path):
     with pytest.raises(SystemExit) as exit_:
         run_cli(tmp_path, str(suite / "a.yaml"), "--seeds", "-1")
