@@ -325,6 +325,8 @@ def _batch(args, loaded) -> int:
 
 def _render(args) -> int:
     """`runner render DIR...`: the video again from each folder's trace, with the flags' changes."""
+    from pydantic import ValidationError
+
     from runner.render.video import VideoError, render_results_dir
     from runner.scenario.video_config import VideoConfig
 
@@ -339,6 +341,12 @@ def _render(args) -> int:
                 progress = (lambda d, t: shown(d)) if shown else None
                 path = render_results_dir(folder, config, output=args.output, progress=progress)
             print(f"{folder}: rendered {path}")
+        except ValidationError as exc:  # the flags' values: one line per problem, as lint gives them
+            for error in exc.errors():
+                where = ".".join(map(str, ("video", *error["loc"])))
+                print(f"{folder}: cannot render: {where}: {error['msg'].removeprefix('Value error, ')}",
+                      file=sys.stderr)  # fmt: skip
+            status = EXIT_INVALID
         except (OSError, ValueError, VideoError) as exc:
             print(f"{folder}: cannot render: {exc}", file=sys.stderr)
             status = EXIT_INVALID

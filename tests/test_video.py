@@ -373,7 +373,7 @@ def test_follow_and_top_cameras_render(tmp_path):
         assert len(frames) == info["frames"] == 30
 
 
-def test_cli_writes_video_and_figures_and_no_video_writes_none(tmp_path):
+def test_cli_writes_video_and_figures_and_no_video_writes_none(tmp_path, capsys):
     from runner.cli import main
 
     scenario = tmp_path / "tiny.yaml"
@@ -398,6 +398,10 @@ def test_cli_writes_video_and_figures_and_no_video_writes_none(tmp_path):
         ("mine.mp4", "follow", "robot"),
     ]
     assert renders[1]["frames"] == 20 and (folder / "mine.mp4").stat().st_size > 0
+    assert main(["render", str(folder), "--video-size", "65x48"]) == 2  # odd: refused in one line
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"{folder}: cannot render: video.size: width and height must be even for H.264 in yuv420p "
+                   "(got 65x48)"]  # fmt: skip
     assert main([str(scenario), "--out", str(tmp_path / "b"), "--no-video", "--no-figures"]) == 0
     assert not list((tmp_path / "b" / "tiny").glob("*.mp4")) and not list(
         (tmp_path / "b" / "tiny").glob("*.png")
