@@ -134,6 +134,8 @@ def test_nan_and_infinities_are_refused(write_yaml, key, value):
     [
         ("controller.mu='5'", "controller.mu: must be a number, not a string (got '5')"),
         ("controller.mu=true", "controller.mu: must be a number, not a boolean (got True)"),
+        ("duration=1e9", "duration: must be a number, not a string (got '1e9'; YAML reads exponents "
+         "without a '.' as text: write 1.0e9)"),
         ("path.origin=[0, true]", "path.origin[1]: must be a number, not a boolean (got True)"),
         ("figures=1", "figures: must be true or false (got a number: 1)"),
         ("robot.sensors.encoders.ticks_per_rev=1024.0", "robot.sensors.encoders.ticks_per_rev: must be a "

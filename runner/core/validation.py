@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import inspect
+import re
 import types
 import typing
 from typing import Annotated, Any, Union
@@ -34,6 +35,18 @@ def _kind(value: Any) -> str:
     return "a boolean" if isinstance(value, bool) else "a string" if isinstance(value, str) else "a number"
 
 
+#: A number in exponent notation without a '.', which YAML 1.1 (PyYAML) reads as text: 1e9, -2E-3.
+_BARE_EXPONENT = re.compile(r"[-+]?[0-9]+[eE][-+]?[0-9]+")
+
+
+def _exponent_hint(value: Any) -> str:
+    """For '1e9': YAML read it as text; say how to write it as a number (1.0e9)."""
+    if isinstance(value, str) and _BARE_EXPONENT.fullmatch(value.strip()):
+        mantissa, _, exponent = value.strip().lower().partition("e")
+        return f"; YAML reads exponents without a '.' as text: write {mantissa}.0e{exponent}"
+    return ""
+
+
 def number_problems(
     annotation: Any, value: Any, loc: Loc = (), top_parsed: bool = False
 ) -> list[tuple[Loc, str]]:
@@ -52,7 +65,7 @@ def number_problems(
         if isinstance(value, str) and parsed_here:
             return []
         if isinstance(value, (bool, str)):
-            return [(loc, f"must be a number, not {_kind(value)} (got {value!r})")]
+            return [(loc, f"must be a number, not {_kind(value)} (got {value!r}{_exponent_hint(value)})")]
         if annotation is int and isinstance(value, float):
             return [(loc, f"must be a whole number written without a decimal point (got {value!r})")]
         return []
