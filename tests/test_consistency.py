@@ -28,13 +28,16 @@ GEOMETRY = DriveGeometry(wheel_radius=0.05, track_width=0.28, max_wheel_speed=20
 SCENARIO = "scenarios/circle_drift.yaml"
 
 
-def replay_run(spec, seed: int, duration: float, odometry: list | None = None) -> RobotTrace:
+def replay_run(
+    spec, seed: int, duration: float, odometry: list | None = None, gyro_per_tick: int = 1
+) -> RobotTrace:
     """One run of robot `spec` on its circle, recorded like the engine's agent records it; with a
-    list `odometry`, the dead-reckoned pose of the same encoder readings is appended to it per tick."""
+    list `odometry`, the dead-reckoned pose of the same encoder readings is appended to it per tick.
+    The encoders read once per control tick, the gyro `gyro_per_tick` times."""
     ts = spec.controller.Ts
     sensors = draw_calibration(spec.sensors, stream(seed, spec.name, "calibration"))
     encoders = Encoders(sensors.encoders, stream(seed, spec.name, "encoders"), ts)
-    gyro = Gyro(sensors.gyro, stream(seed, spec.name, "gyro"), ts)
+    gyro = Gyro(sensors.gyro, stream(seed, spec.name, "gyro"), ts / gyro_per_tick)
     fix = PositionFix(sensors.fix, stream(seed, spec.name, "fix"))
     fix_every = round(1.0 / (sensors.fix.rate * ts))
     ref = spec.path.reference(0.0, spec.speed_profile)
@@ -59,7 +62,9 @@ def replay_run(spec, seed: int, duration: float, odometry: list | None = None) -
                 pose.x + chord * math.cos(mid), pose.y + chord * math.sin(mid), wrap_angle(pose.theta + dth)
             )
         readings = [encoders.read(t, tuple(angles))]
-        readings.append(gyro.read(t, wrap_angle(pose.theta - heading_before) / ts))
+        rate = wrap_angle(pose.theta - heading_before) / ts  # constant over the tick on the circle
+        times = [t - ts * j / gyro_per_tick for j in reversed(range(gyro_per_tick if k else 1))]
+        readings += [gyro.read(t_gyro, rate) for t_gyro in times]
         heading_before = pose.theta
         if k % fix_every == 0:
             fix.measure(t, pose.x, pose.y)
@@ -114,6 +119,17 @@ def test_an_overconfident_filter_fails_the_ensemble_test(circle_drift_ekf):
     metrics = ensemble_metrics(ensemble([replay_run(spec, seed, 15.0) for seed in range(1, 11)]))
     lo, hi = metrics["ensemble_gyro_nis_bounds"]
     assert metrics["ensemble_gyro_nis_mean"] > hi
+
+
+def test_a_gyro_five_times_faster_than_the_encoders_is_fused_consistently(circle_drift_ekf):
+    """Five gyro readings tile each encoder interval: their mean, with a fifth of one's variance, is
+    one update per reading (a gyro NIS mean of 1, not 1/5 as with the single reading's R)."""
+    runs = [replay_run(circle_drift_ekf, seed, 20.0, gyro_per_tick=5) for seed in range(1, 31)]
+    metrics = ensemble_metrics(ensemble(runs))
+    assert all(np.array_equal(r["gyro_applied"][1:], np.ones(len(r["t"]) - 1)) for r in runs)
+    lo, hi = metrics["ensemble_gyro_nis_bounds"]
+    assert lo <= metrics["ensemble_gyro_nis_mean"] <= hi
+    assert 2.5 <= metrics["ensemble_pose_nees_mean"] <= 3.5
 
 
 def test_ensemble_bounds_are_the_chi_square_ones_for_n_runs(circle_drift_ekf):

@@ -649,3 +649,32 @@ path: {type: circle, radius: 1.0, period: 20}
         load_scenario(write_yaml(text.replace("HISTORY", "0.5")))
     assert load_scenario(write_yaml(text.replace("HISTORY", "0.7")))
     assert load_scenario(write_yaml(text.replace("HISTORY", "null")))
+
+
+@pytest.mark.parametrize(
+    ("encoder_hz", "gyro_hz", "refused"),
+    [(10, 10, False), (10, 40, False), ("null", 20, False)]
+    + [(10, 5, True), (10, 15, True), (20, "null", True)],
+)
+def test_a_gyro_that_does_not_tile_the_encoder_interval_is_refused_for_the_ekf(
+    write_yaml, encoder_hz, gyro_hz, refused
+):
+    """The EKF fuses the gyro per encoder reading: the gyro rate must be a whole multiple of the
+    encoders' (null: the control rate, 10 Hz). Odometry ignores the gyro, so it takes any rate."""
+    from runner.errors import ScenarioError
+    from runner.scenario.schema import load_scenario
+
+    text = f"""
+name: g
+duration: 1
+robot:
+  sensors: {{encoders: {{rate: {encoder_hz}}}, gyro: {{rate: {gyro_hz}}}}}
+  estimator: ESTIMATOR
+path: {{type: circle, radius: 1.0, period: 20}}
+"""
+    assert load_scenario(write_yaml(text.replace("ESTIMATOR", "odometry")))
+    if refused:
+        with pytest.raises(ScenarioError, match=r"sensors\.gyro\.rate .* whole multiple"):
+            load_scenario(write_yaml(text.replace("ESTIMATOR", "ekf")))
+    else:
+        assert load_scenario(write_yaml(text.replace("ESTIMATOR", "ekf")))

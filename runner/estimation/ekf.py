@@ -24,8 +24,10 @@ instead of locking them out.
 Gyro. A reading measures yaw_rate + gyro_bias, where yaw_rate is the state holding the mean yaw rate
 of the current encoder reading (see `runner.estimation.ekf_models`): it shares that reading's noise
 with theta, so the update corrects theta (and the scale factors) through their covariance. The gyro
-reports the mean rate over its own sample period; sampled with the encoders (the engine reads both
-at the same physics step) that is the same interval, so R is the gyro's white noise alone.
+reports the mean rate over its own sample period. Sampled with the encoders (the engine reads both
+at the same physics step) that is the same interval, and R is the gyro's white noise alone; a gyro k
+times faster tiles the interval with k readings, whose mean is that interval's mean rate exactly,
+with R / k (`update_gyro(..., samples=k)`).
 
 Covariance. filterpy 2.0's `ExtendedKalmanFilter.update` (filterpy/kalman/EKF.py) computes the
 Joseph form P = (I - K H) P (I - K H)^T + K R K^T; every update here goes through it.
@@ -300,10 +302,14 @@ class EkfEstimator:
         n = self.noise
         return n.wheel_travel_std**2 + n.wheel_loss_var * abs(d) + (n.wheel_slip_std * d) ** 2
 
-    def update_gyro(self, t: float, rate: float) -> UpdateResult:
-        """A gyro yaw-rate reading (rad/s) taken at time t (s), within the readings predicted so far."""
+    def update_gyro(self, t: float, rate: float, samples: int = 1) -> UpdateResult:
+        """A gyro yaw rate (rad/s) for the encoder reading ending at t (s): one reading over the same
+        interval, or the mean of `samples` readings that tile it (a gyro k times faster than the
+        encoders), whose white noise has 1/samples the variance of one."""
+        if samples < 1:
+            raise EstimatorError(f"a gyro update needs at least one reading (got {samples})")
         z = np.array([[rate]])
-        m = _Measurement("gyro", t, z, self._R_gyro, self._H_gyro, np.subtract, False)
+        m = _Measurement("gyro", t, z, self._R_gyro / samples, self._H_gyro, np.subtract, False)
         return self._process(m, latency=0.0)
 
     def update_fix(

@@ -123,7 +123,10 @@ class EkfFusion:
 
     Readings are taken in time order per kind: every encoder reading first (each a predict), then the
     gyro, then the fixes (a late fix is rolled back to its time by the EKF). A reading timed after the
-    last encoder reading waits for the next tick. `last_updates` holds this tick's UpdateResults.
+    last encoder reading waits for the next tick. A gyro faster than the encoders (its rate a whole
+    multiple of theirs, see RobotSpec) tiles each encoder interval with several readings: they are
+    averaged into one update at the interval's end, the mean rate over that interval, which is what
+    the filter's yaw_rate state is. `last_updates` holds this tick's UpdateResults.
     """
 
     @classmethod
@@ -153,11 +156,23 @@ class EkfFusion:
         self.last_counts: tuple[int, int] | None = None
         self.waiting: list = []
         self.last_updates: list = []
+        self.has_gyro = sensors.gyro is not None
+        self.encoder_times: list[float] = []  # ends of the encoder intervals the gyro has not closed
+        self.gyro_rates: list[float] = []  # the readings so far of the interval being tiled
 
     @property
     def covariance(self) -> np.ndarray:
         """Covariance (3, 3) of (x, y, theta): m^2, m rad, rad^2."""
         return self.ekf.covariance[:3, :3]
+
+    def _gyro(self, reading: GyroReading) -> None:
+        """Add a gyro reading to its encoder interval; the one at the interval's end applies their mean."""
+        self.gyro_rates.append(reading.rate)
+        if not any(abs(reading.t - end) <= 1e-9 for end in self.encoder_times):
+            return
+        rates, self.gyro_rates = self.gyro_rates, []
+        self.encoder_times = [end for end in self.encoder_times if end > reading.t + 1e-9]
+        self.last_updates.append(self.ekf.update_gyro(reading.t, math.fsum(rates) / len(rates), len(rates)))
 
     def update(self, measurements: Measurements) -> Pose:
         readings, self.waiting = self.waiting + measurements.readings, []
@@ -167,13 +182,15 @@ class EkfFusion:
                 d_right = (r.right - self.last_counts[1]) * self.metres_per_tick
                 self.ekf.predict(r.t, d_left, d_right)
             self.last_counts = (r.left, r.right)
+            if self.has_gyro:
+                self.encoder_times.append(r.t)
         self.last_updates = []
         for r in (r for r in readings if isinstance(r, GyroReading | FixReading)):
             measured = r.t if isinstance(r, GyroReading) else r.t_measured
             if measured > self.ekf.t:
                 self.waiting.append(r)
             elif isinstance(r, GyroReading):
-                self.last_updates.append(self.ekf.update_gyro(r.t, r.rate))
+                self._gyro(r)
             else:
                 self.last_updates.append(self.ekf.update_fix(r.t, r.t_measured, r.x, r.y))
         return self.ekf.pose

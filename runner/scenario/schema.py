@@ -147,6 +147,23 @@ class RobotSpec(Strict):
         return self
 
     @model_validator(mode="after")
+    def _gyro_tiles_the_encoder_interval(self) -> RobotSpec:
+        """The EKF's yaw_rate is an encoder reading's mean rate: a gyro must give it whole, each reading
+        over that interval or k readings tiling it (see `runner.estimation.estimators.EkfFusion`)."""
+        gyro, encoders = self.sensors.gyro, self.sensors.encoders
+        if getattr(self.estimator, "type", None) != "ekf" or gyro is None:
+            return self
+        control_hz = 1.0 / self.controller.Ts
+        gyro_hz, encoder_hz = (control_hz if r is None else r for r in (gyro.rate, encoders.rate))
+        ratio = gyro_hz / encoder_hz
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            raise ValueError(
+                f"sensors.gyro.rate ({gyro_hz:g} Hz) must be the encoder rate ({encoder_hz:g} Hz) or a whole "
+                "multiple of it for the EKF, which fuses the gyro per encoder reading"
+            )
+        return self
+
+    @model_validator(mode="after")
     def _profile_fits_the_path(self) -> RobotSpec:
         try:
             start, speed = self.path.start_for_lint()
