@@ -22,6 +22,7 @@ from runner.estimation.ekf_models import (
     StateLayout,
     average_chi2_bounds,
     dead_reckoning_step,
+    deweighting_factor,
     motion_jacobians,
     nees,
     propagate,
@@ -503,7 +504,11 @@ def test_delayed_fix_applied_at_its_time_beats_applying_it_as_current():
     assert lo <= nis <= hi
 
 
-def test_gate_rejects_injected_outliers_and_counts_them():
+@pytest.mark.parametrize("action", ["reject", "deweight"])
+def test_gate_catches_injected_outliers_and_counts_them(action):
+    """Jumps of 0.5-2 m in 10 % of the fixes: every one is caught by the gate, few good fixes are,
+    and the position error is far below the ungated filter's, whether outliers are rejected or
+    applied with their noise scaled to put them on the gate."""
     robot = Robot()
     rng = np.random.default_rng(7)
     run = simulate(rng, robot, 600)
@@ -515,24 +520,29 @@ def test_gate_rejects_injected_outliers_and_counts_them():
             direction, jump = rng.uniform(-math.pi, math.pi), rng.uniform(0.5, 2.0)
             batch[0] = (t_m, x + jump * math.cos(direction), y + jump * math.sin(direction))
             outliers.add(t_m)
-    gated = EkfEstimator(EkfConfig(), noise_of(robot), Pose(0.0, 0.0, 0.0), RADIUS, TRACK)
+    gated = EkfEstimator(EkfConfig(gate_action=action), noise_of(robot), Pose(0.0, 0.0, 0.0), RADIUS, TRACK)
     poses, _, results = collect_poses(gated, run, fixes)
     ungated = EkfEstimator(
         EkfConfig(gate_probability=None), noise_of(robot), Pose(0.0, 0.0, 0.0), RADIUS, TRACK
     )
     ungated_poses, _, _ = collect_poses(ungated, run, fixes)
-    rejected = {r.t for r in results if r.status == "rejected"}
+    status = "rejected" if action == "reject" else "deweighted"
+    caught = {r.t for r in results if r.status == status}
     stats = gated.stats["fix"]
     rms = float(np.sqrt(np.mean(position_errors(poses, run) ** 2)))
     rms_ungated = float(np.sqrt(np.mean(position_errors(ungated_poses, run) ** 2)))
     print(
-        f"{len(outliers)} outliers in {len(results)} fixes, {stats.rejected} rejected "
-        f"({len(rejected - outliers)} good ones); position RMS {rms:.4f} m gated, {rms_ungated:.3f} m not"
+        f"{len(outliers)} outliers in {len(results)} fixes, {len(caught)} {status} "
+        f"({len(caught - outliers)} good ones); position RMS {rms:.4f} m gated, {rms_ungated:.3f} m not"
     )
     assert len(outliers) >= 8
-    assert outliers <= rejected
-    assert len(rejected - outliers) <= 3  # 0.3 % of ~100 good fixes expected
-    assert (stats.rejected, stats.applied) == (len(rejected), len(results) - len(rejected))
+    assert outliers <= caught
+    assert len(caught - outliers) <= 3  # 0.3 % of ~100 good fixes expected
+    counts = (stats.rejected, stats.applied, stats.deweighted)
+    if action == "reject":
+        assert counts == (len(caught), len(results) - len(caught), 0)
+    else:
+        assert counts == (0, len(results), len(caught))
     assert rms < 0.3 * rms_ungated
 
 
@@ -616,21 +626,36 @@ def test_a_fix_at_the_start_time_is_applied_on_time_or_late():
     np.testing.assert_allclose(late.covariance, on_time.covariance, atol=1e-15)
 
 
-def test_a_drifted_overconfident_filter_reacquires_the_fixes():
-    """The filter believes it is 1 m from where it is, to 1 mm: the gate rejects the first fixes,
-    then lets one through with P inflated, and the estimate comes back and stays."""
+@pytest.mark.parametrize("action", ["reject", "deweight"])
+def test_a_drifted_overconfident_filter_reacquires_the_fixes(action):
+    """The filter believes it is 1 m from where it is, to 1 mm: the first fixes are outliers (R-scaling
+    cannot move a P that small), then one goes through with P inflated, and the estimate comes back
+    and stays."""
     robot = Robot()
     rng = np.random.default_rng(11)
     run = simulate(rng, robot, 400)
-    cfg = EkfConfig(initial_position_std=1e-3, gate_reset_after=3)
+    cfg = EkfConfig(initial_position_std=1e-3, gate_reset_after=3, gate_action=action)
     ekf = EkfEstimator(cfg, noise_of(robot), Pose(1.0, 0.0, 0.0), RADIUS, TRACK)
     poses, _, results = collect_poses(ekf, run, fixes_every(run, rng, 5, robot.fix_std))
     statuses = [r.status for r in results]
+    outlier = "rejected" if action == "reject" else "deweighted"
     print(statuses[:8])
-    assert statuses[:3] == ["rejected"] * 3 and statuses[3] == "applied"
+    assert statuses[:3] == [outlier] * 3 and statuses[3] == "applied"
     assert all(np.isfinite(r.nis) for r in results)  # rejected fixes report their NIS too
-    assert statuses[10:].count("rejected") <= 1
+    assert statuses[10:].count(outlier) <= 1
     assert np.max(position_errors(poses, run)[100:]) < 0.1
+
+
+def test_deweighting_puts_the_fix_on_the_gate():
+    """Chang's factor: y^T (A + lambda R)^-1 y equals the gate, for a correlated A and R."""
+    y = np.array([[0.9], [-0.4], [0.2]])
+    A = np.array([[0.02, 0.01, 0.0], [0.01, 0.03, 0.005], [0.0, 0.005, 0.01]])
+    R = np.diag([0.01, 0.02, 0.005])
+    gate = 7.8
+    assert y[:, 0] @ np.linalg.solve(A + R, y[:, 0]) > gate
+    lam = deweighting_factor(y, A, R, gate)
+    assert lam > 1.0
+    assert y[:, 0] @ np.linalg.solve(A + lam * R, y[:, 0]) == pytest.approx(gate, rel=1e-9)
 
 
 def test_history_shorter_than_the_fix_latency_is_refused_at_load(write_yaml):

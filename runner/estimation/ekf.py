@@ -16,10 +16,19 @@ history is "stale": counted in `stats` and returned, never applied. Measurements
 replay keep the gate decision (and covariance inflation) they got first; the gyro is not gated (a
 slipping wheel shows as a large gyro NIS, and the gyro is then the sensor to trust).
 
-Gate. A fix whose NIS exceeds the chi-square quantile is rejected; after `gate_reset_after`
-rejections in a row the next one is applied with the covariance P scaled by the smallest power of 2
-that puts its NIS inside the gate, so a filter that drifted (an overconfident P) re-acquires the fixes
-instead of locking them out.
+Gate. A fix whose NIS y^T S^-1 y exceeds the chi-square quantile gamma is an outlier of the filter's
+belief: either the fix is bad or the filter has drifted (after a long dropout with a large heading
+uncertainty the EKF's linearised position covariance is too small, see README). `gate_action`
+decides what is done with it:
+- "deweight" (default): applied with its R scaled by the lambda >= 1 that puts its NIS on the gate,
+  y^T (H P H^T + lambda R)^-1 y = gamma (Chang, "Robust Kalman filtering based on Mahalanobis
+  distance as outlier judging criterion", J. Geodesy 2014). A filter whose covariance has the wrong
+  shape is pulled back a part of the way by every fix; a wild fix (|y| large) moves it by about
+  P gamma / |y|.
+- "reject": not applied.
+Either way, after `gate_reset_after` outliers in a row the filter is taken to be the one at fault (an
+overconfident P that R-scaling cannot overcome): the next outlier is applied with P scaled by the
+smallest power of 2 that puts its NIS inside the gate, so a drifted filter re-acquires the fixes.
 
 Gyro. A reading measures yaw_rate + gyro_bias, where yaw_rate is the state holding the mean yaw rate
 of the current encoder reading (see `runner.estimation.ekf_models`): it shares that reading's noise
@@ -53,7 +62,7 @@ from runner.estimation.ekf_config import HISTORY_MARGIN, EkfConfig, EkfNoise, re
 _EPS = 1e-9  # s: times closer than this are the same instant
 
 Sensor = Literal["gyro", "fix"]
-Status = Literal["applied", "rejected", "stale"]
+Status = Literal["applied", "deweighted", "rejected", "stale"]
 
 
 class EstimatorError(RunnerError):
@@ -64,7 +73,8 @@ class EstimatorError(RunnerError):
 class UpdateResult:
     """What one measurement did.
 
-    t: the time it describes, s; status: applied, rejected (gate) or stale (older than the history);
+    t: the time it describes, s; status: applied, deweighted (applied with R scaled, see the gate),
+    rejected (gate) or stale (older than the history);
     nis: y^T S^-1 y (nan if stale); innovation: y = z - h(x) before the update, heading wrapped (empty
     if stale); latency: delivery time - t, s; replayed: readings re-propagated to apply it (0: in order).
     """
@@ -79,16 +89,18 @@ class UpdateResult:
 
     @property
     def applied(self) -> bool:
-        return self.status == "applied"
+        return self.status in ("applied", "deweighted")
 
 
 @dataclass(frozen=True, slots=True)
 class SensorStats:
-    """Bookkeeping of one sensor's updates: counts, and the NIS summed over applied updates with the
-    degrees of freedom they had (a consistent filter has mean_nis close to mean_dof).
+    """Bookkeeping of one sensor's updates: counts (applied includes deweighted), and the NIS summed
+    over applied updates with the degrees of freedom they had (a consistent filter has mean_nis close
+    to mean_dof).
     """
 
     applied: int = 0
+    deweighted: int = 0
     rejected: int = 0
     stale: int = 0
     nis_sum: float = 0.0
@@ -103,10 +115,11 @@ class SensorStats:
         return self.dof_sum / self.applied if self.applied else math.nan
 
     def add(self, result: UpdateResult) -> SensorStats:
-        if result.status == "applied":
+        if result.applied:
             return dataclasses.replace(
                 self,
                 applied=self.applied + 1,
+                deweighted=self.deweighted + (result.status == "deweighted"),
                 nis_sum=self.nis_sum + result.nis,
                 dof_sum=self.dof_sum + len(result.innovation),
             )
@@ -201,7 +214,7 @@ class EkfEstimator:
             HISTORY_MARGIN if config.history_duration is None else config.history_duration
         )
         self._stats: dict[Sensor, SensorStats] = {"gyro": SensorStats(), "fix": SensorStats()}
-        self._rejected_in_a_row = 0
+        self._outliers_in_a_row = 0
         p = config.gate_probability
         self._gate = {} if p is None else {dof: float(chi2.ppf(p, dof)) for dof in (2, 3)}
         rows = np.eye(self.layout.size)
@@ -411,17 +424,21 @@ class EkfEstimator:
     def _gate_and_apply(
         self, m: _Measurement, reading: _Reading | None
     ) -> tuple[Status, float, np.ndarray, _Measurement]:
-        """Gate m, apply it if it passes (or re-acquire, see the module docstring); returns the status,
-        the NIS and innovation before the update, and m as applied (with its inflation)."""
+        """Gate m and apply it as the gate decides (see the module docstring); returns the status,
+        the NIS and innovation before the update, and m as applied (with its R or P scaled)."""
         kf = self._kf
         y = m.residual(m.z, m.H @ kf.x)
         A = m.H @ kf.P @ m.H.T
         nis = float(y[:, 0] @ np.linalg.solve(A + m.R, y[:, 0]))
         reset = self.config.gate_reset_after
         outlier = m.gated and self._gate and nis > self._gate[len(y)]
-        if outlier and (reset is None or self._rejected_in_a_row < reset):
-            self._rejected_in_a_row += 1
-            return "rejected", nis, y, m
+        if outlier and (reset is None or self._outliers_in_a_row < reset):
+            self._outliers_in_a_row += 1
+            if self.config.gate_action == "reject":
+                return "rejected", nis, y, m
+            m = dataclasses.replace(m, R=m.R * models.deweighting_factor(y, A, m.R, self._gate[len(y)]))
+            self._apply(m, reading)
+            return "deweighted", nis, y, m
         if outlier:
             inflate = 2.0
             while (
@@ -431,7 +448,7 @@ class EkfEstimator:
                 inflate *= 2.0
             m = dataclasses.replace(m, inflate=inflate)
         if m.gated:
-            self._rejected_in_a_row = 0
+            self._outliers_in_a_row = 0
         self._apply(m, reading)
         return "applied", nis, y, m
 

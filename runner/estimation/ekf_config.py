@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field
 
@@ -125,14 +125,21 @@ class EkfConfig(Strict):
         0.997,
         gt=0.0,
         lt=1.0,
-        description="a fix whose NIS exceeds this chi-square quantile is rejected (outlier); null: no gate",
+        description="a fix whose NIS exceeds this chi-square quantile is an outlier (see gate_action); "
+        "null: no gate",
+    )
+    gate_action: Literal["deweight", "reject"] = Field(
+        "deweight",
+        description="what is done with a fix outside the gate: deweight applies it with its noise scaled "
+        "to put its NIS on the gate (a drifted filter is pulled back by every fix, a wild fix barely "
+        "moves it); reject skips it",
     )
     gate_reset_after: int | None = Field(
         5,
         ge=1,
-        description="after this many fixes rejected in a row the next one is applied anyway, with the "
-        "covariance inflated to put it on the gate, so a filter that has drifted out of its own gate "
-        "re-acquires the fixes; null: never",
+        description="after this many fixes outside the gate in a row (deweighted or rejected) the next "
+        "one is applied with the covariance inflated to put it on the gate, so a filter that has drifted "
+        "out of its own gate re-acquires the fixes; null: never",
     )
     history_duration: float | None = Field(
         None,

@@ -164,6 +164,29 @@ def process_noise(
     return Q
 
 
+def deweighting_factor(y: np.ndarray, A: np.ndarray, R: np.ndarray, gate: float) -> float:
+    """The lambda >= 1 for which y^T (A + lambda R)^-1 y = gate (Chang 2014's robust update), for an
+    innovation y (m, 1) whose NIS with lambda = 1 exceeds the gate; A = H P H^T and R (m, m).
+
+    With L L^T = R and B = L^-1 A L^-T = Q diag(a) Q^T, the NIS is sum_i c_i / (a_i + lambda) with
+    c = (Q^T L^-1 y)^2: decreasing in lambda, so bisection (in log lambda) finds it.
+    """
+    L_inv = np.linalg.inv(np.linalg.cholesky(R))
+    a, Q = np.linalg.eigh(L_inv @ A @ L_inv.T)
+    c = (Q.T @ (L_inv @ y[:, 0])) ** 2
+
+    def nis(lam: float) -> float:
+        return float(np.sum(c / (a + lam)))
+
+    low, high = 1.0, 2.0
+    while nis(high) > gate:
+        low, high = high, 2.0 * high
+    while high - low > 1e-12 * high:
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if nis(middle) > gate else (low, middle)
+    return high
+
+
 def constant_jacobian(x: np.ndarray, H: np.ndarray) -> np.ndarray:
     """filterpy's HJacobian hook for a linear measurement: H (m, n), whatever the state."""
     return H
