@@ -117,3 +117,46 @@ def test_converges_from_any_start_heading(heading):
     trace = runner.run(scenario).trace.robots[0]
     error = np.hypot(trace["x_ref"] - trace["x"], trace["y_ref"] - trace["y"])
     assert error[-1] < 0.02
+
+
+SEVERE = Path(__file__).resolve().parent / "scenarios" / "severe_faults.yaml"
+
+
+def severe_metrics(tmp_path, seeds: int) -> np.ndarray:
+    """(rms, final) of the EKF's and of odometry's estimation error on the same readings, per seed."""
+    args = [str(SEVERE), "--seeds", str(seeds), "--jobs", "2", "--no-video", "--no-figures"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    keys = ("rms_estimation_error", "final_estimation_error", "rms_odometry_error", "final_odometry_error")
+    rows = []
+    for seed in range(seeds):
+        metrics = json.loads((tmp_path / f"severe_faults__seed={seed}" / "metrics.json").read_text())
+        rows.append([metrics["robots"]["robot"][k] for k in keys])
+    print("EKF rms, final; odometry rms, final (m):", np.round(rows, 3).tolist())
+    return np.array(rows)
+
+
+def test_in_the_loop_under_severe_faults_the_ekf_beats_odometry_on_the_same_readings(tmp_path):
+    """The controller acts on the EKF; odometry alone on the same encoder readings rides along
+    (x_odo, y_odo). Per run the EKF's RMS estimation error is not "much worse" (1.25 x + 0.1 m)."""
+    ekf_rms, _, odo_rms, _ = severe_metrics(tmp_path, 3).T
+    assert np.all(ekf_rms <= 1.25 * odo_rms + 0.1)
+
+
+@pytest.mark.slow
+def test_in_the_loop_under_severe_faults_over_20_seeds_the_ekf_is_never_much_worse(tmp_path):
+    """As above over 20 seeds, and the final errors at every quantile (k-th smallest against k-th
+    smallest: see tests/test_consistency.py for why not per run)."""
+    ekf_rms, ekf_final, odo_rms, odo_final = severe_metrics(tmp_path, 20).T
+    assert np.all(ekf_rms <= 1.25 * odo_rms + 0.1)
+    assert np.all(np.sort(ekf_final) <= 1.25 * np.sort(odo_final) + 0.1)
+
+
+def test_odometry_alone_rides_along_and_is_the_odometry_estimator(tmp_path):
+    """x_odo is odometry on the robot's own readings: for an odometry robot it is its estimate."""
+    scenario = load_scenario(SCENARIOS / "circle_drift.yaml")
+    trace = runner.run(scenario).trace
+    odometry, ekf = (next(r for r in trace.robots if r.name == name) for name in ("odometry", "ekf"))
+    for axis in ("x", "y", "theta"):
+        np.testing.assert_array_equal(odometry[f"{axis}_odo"], odometry[f"{axis}_est"])
+    assert not np.array_equal(ekf["x_odo"], ekf["x_est"])
+    assert np.all(np.isfinite(ekf["x_odo"]))

@@ -10,6 +10,7 @@ noise from the same settings the sensors draw from.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -85,6 +86,7 @@ def replay_run(
             row[col[name]] = P[i, j]
         row[col["fix_applied"]] = sum(u.applied for u in done)
         row[col["fix_rejected"]] = sum(u.status == "rejected" for u in done)
+        row[col["fix_deweighted"]] = sum(u.status == "deweighted" for u in done)
         row[col["fix_stale"]] = sum(u.status == "stale" for u in done)
         row[col["fix_nis"]] = np.mean(gated) if gated else np.nan
         row[col["gyro_applied"]] = len(gyros)
@@ -144,38 +146,23 @@ def test_ensemble_bounds_are_the_chi_square_ones_for_n_runs(circle_drift_ekf):
     assert set(ENSEMBLE_METRICS) <= set(ensemble_metrics(ens))
 
 
-SEVERE = """
-name: severe
-duration: 60
-robot:
-  sensors:
-    encoders:
-      ticks_per_rev: 48           # 6.5 mm per tick: a 0.1 s reading spans about 5 ticks
-      tick_noise: 1.0
-      missed_tick_prob: 0.05
-      scale_error: [0.04, -0.03]
-      scale_error_std: 0.02
-      drift: 0.01                 # the scales walk by ~8 % in 60 s
-      track_width_error: 0.05
-    gyro: {noise: 0.02, bias: 0.15, bias_walk: 0.005}
-    fix: {rate: 1, noise: 0.05, latency: 1.5, dropout_prob: 0.3, dropout_windows: [[5, 28], [30, 58]]}
-  estimator: {type: ekf, estimate_gyro_bias: true, estimate_wheel_scale: true, estimate_track_width: true}
-path: {type: circle, radius: 1.0, period: 20}
-"""
+SEVERE = Path(__file__).parent / "scenarios" / "severe_faults.yaml"
 
 
-def test_under_severe_faults_the_ekf_is_never_much_worse_than_odometry_on_the_same_encoders(write_yaml):
-    """Every fault at once, fixes missing 50 of 60 s. "Much worse" is more than 1.25 x odometry's
-    error + 0.1 m; checked per run for the RMS and the final estimation error, on the same readings."""
-    spec = load_scenario(write_yaml(SEVERE)).robots[0]
+def test_under_severe_faults_the_ekf_is_never_much_worse_than_odometry_on_the_same_encoders():
+    """Every fault at once, fixes missing 51 of 60 s. "Much worse" is more than 1.25 x odometry's
+    error + 0.1 m: per run for the RMS; for the final error, at every quantile over the seeds (the
+    k-th smallest against the k-th smallest). Per run the final error cannot be promised: odometry's
+    error on the circle swings through small values, and the last tick may catch it there."""
+    spec = load_scenario(SEVERE).robots[0]
     rows = []
-    for seed in range(1, 9):
+    for seed in range(1, 21):
         odometry: list = []
         run = replay_run(spec, seed, 60.0, odometry)
         ekf = np.hypot(run["x_est"] - run["x"], run["y_est"] - run["y"])
         odo = np.hypot([p.x for p in odometry] - run["x"], [p.y for p in odometry] - run["y"])
         rows.append((np.sqrt(np.mean(ekf**2)), ekf[-1], np.sqrt(np.mean(odo**2)), odo[-1]))
+    ekf_rms, ekf_final, odo_rms, odo_final = np.array(rows).T
     print("EKF rms, final; odometry rms, final (m):", np.round(rows, 3).tolist())
-    for ekf_rms, ekf_final, odo_rms, odo_final in rows:
-        assert ekf_rms <= 1.25 * odo_rms + 0.1
-        assert ekf_final <= 1.25 * odo_final + 0.1
+    assert np.all(ekf_rms <= 1.25 * odo_rms + 0.1)
+    assert np.all(np.sort(ekf_final) <= 1.25 * np.sort(odo_final) + 0.1)

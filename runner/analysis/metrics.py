@@ -10,10 +10,13 @@ Per robot, all from the true pose against the reference (SI units):
 - g_settling_time (s): the first tick time after which g stays within `metrics.g_settle_tolerance`
   (default 1 %) of g_final; g_bound_hits: ticks at which eq 23 was clipped to g_min or g_max
 - estimation (the believed pose against the truth): rms_estimation_error, final_estimation_error (m),
-  final_heading_estimation_error (rad); for odometry, the final values are its drift
+  final_heading_estimation_error (rad); for odometry, the final values are its drift;
+  rms_odometry_error, final_odometry_error (m): the same for odometry alone on the same encoder
+  readings (the trace's x_odo, y_odo), what an estimator has to beat; null in traces without them
 - rms_heading_estimation_error (rad); with an estimator that has a covariance (the EKF): mean_nees,
   the average NEES of (x, y, theta) against the truth, nees_in_95, the share of ticks whose NEES lies
   inside the two-sided 95 % chi-square(3) interval, fixes_applied, fixes_rejected (by the gate),
+  fixes_deweighted (outside the gate, applied with their noise scaled up; null in older traces),
   fixes_stale (older than the filter's history), mean_fix_nis (over every gated fix, applied or
   rejected) and mean_gyro_nis (a consistent filter has them near 2 and 1); null without one
 - disturbances: for each one that started on the robot, its time, label, the peak position error
@@ -80,21 +83,26 @@ def estimation_metrics(robot: RobotTrace) -> dict:
     """How far the believed pose was from the truth, and how consistent the estimator's covariance was."""
     error = np.hypot(robot["x_est"] - robot["x"], robot["y_est"] - robot["y"])
     heading = wrap_angle(robot["theta_est"] - robot["theta"])
+    odometry = np.hypot(robot["x_odo"] - robot["x"], robot["y_odo"] - robot["y"])
     out = {
         "rms_estimation_error": float(np.sqrt(np.mean(error**2))),
         "rms_heading_estimation_error": float(np.sqrt(np.mean(heading**2))),
         "final_estimation_error": float(error[-1]),
         "final_heading_estimation_error": float(abs(heading[-1])),
+        "rms_odometry_error": _nan_to_none(np.sqrt(np.mean(odometry**2))),
+        "final_odometry_error": _nan_to_none(odometry[-1]),
         **dict.fromkeys(CONSISTENCY_METRICS),
     }
     if has_covariance(robot):
         nees = per_tick_nees(robot)
+        deweighted = np.sum(robot["fix_deweighted"])  # NaN in traces older than format 4
         low, high = chi2.ppf([0.025, 0.975], 3)
         out.update(
             mean_nees=float(np.mean(nees)),
             nees_in_95=float(np.mean((nees >= low) & (nees <= high))),
             fixes_applied=int(np.sum(robot["fix_applied"])),
             fixes_rejected=int(np.sum(robot["fix_rejected"])),
+            fixes_deweighted=None if not np.isfinite(deweighted) else int(deweighted),
             fixes_stale=int(np.sum(robot["fix_stale"])),
             mean_fix_nis=_nan_to_none(
                 np.nanmean(robot["fix_nis"]) if np.any(np.isfinite(robot["fix_nis"])) else np.nan
@@ -111,6 +119,7 @@ CONSISTENCY_METRICS = (
     "nees_in_95",
     "fixes_applied",
     "fixes_rejected",
+    "fixes_deweighted",
     "fixes_stale",
     "mean_fix_nis",
     "mean_gyro_nis",

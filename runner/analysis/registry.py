@@ -138,6 +138,23 @@ _TABLE = (
         "heading error of the believed pose at the last tick",
     ),
     (
+        "rms_odometry_error",
+        "m",
+        "lower",
+        _OTHER,
+        "robot",
+        "RMS distance from the truth of odometry alone on the same encoder readings (what an"
+        " estimator has to beat)",
+    ),
+    (
+        "final_odometry_error",
+        "m",
+        "lower",
+        _OTHER,
+        "robot",
+        "distance from the truth of odometry alone on the same encoder readings at the last tick",
+    ),
+    (
         "mean_nees",
         "1",
         "either",
@@ -156,6 +173,15 @@ _TABLE = (
     ),
     ("fixes_applied", "fixes", "either", _OTHER, "robot", "position fixes the estimator applied"),
     ("fixes_rejected", "fixes", "lower", _OTHER, "robot", "position fixes the estimator's gate rejected"),
+    (
+        "fixes_deweighted",
+        "fixes",
+        "lower",
+        _OTHER,
+        "robot",
+        "position fixes outside the gate applied with their noise scaled to put them on it (counted in"
+        " fixes_applied)",
+    ),
     (
         "fixes_stale",
         "fixes",

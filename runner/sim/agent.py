@@ -16,7 +16,7 @@ from runner.core.geometry import Pose, wrap_angle
 from runner.core.seeding import stream
 from runner.core.sensors import Encoders, FixReading, Gyro, PositionFix, draw_calibration
 from runner.errors import Diverged
-from runner.estimation.estimators import NO_COVARIANCE, Measurements, build_estimator
+from runner.estimation.estimators import NO_COVARIANCE, Measurements, OdometryConfig, build_estimator
 from runner.scenario.schema import RobotSpec, Scenario
 from runner.sim.actuation import Actuator
 from runner.sim.effects import RobotHandle
@@ -49,9 +49,10 @@ class Agent:
         self.controller = AdaptiveController(spec.controller)
         # This run's calibration errors, drawn about the settings (the estimator knows only those).
         sensors = draw_calibration(spec.sensors, stream(scenario.seed, spec.name, "calibration"))
-        self.estimator = build_estimator(
-            spec.estimator, Pose(start.x, start.y, start.theta), body.geometry, spec.sensors, sensors
-        )
+        initial = Pose(start.x, start.y, start.theta)
+        self.estimator = build_estimator(spec.estimator, initial, body.geometry, spec.sensors, sensors)
+        # Odometry alone on the same readings, recorded beside the estimate for comparison.
+        self.odometry = build_estimator(OdometryConfig(), initial, body.geometry, spec.sensors, sensors)
         self.actuator = Actuator(body, stream(scenario.seed, spec.name, "link"), 1.0 / hz)
         self.effects = RobotHandle(body, self.actuator, hz)  # what disturbances act through
         seed, period = scenario.seed, 1.0 / hz
@@ -108,6 +109,7 @@ class Agent:
         schedule.on_tick(self, step, t, x, y)
         readings, self.pending = self.pending, []
         believed = self.estimator.update(Measurements(t, truth, readings))
+        odometry = self.odometry.update(Measurements(t, truth, readings))
         ref = self.spec.path.reference(t, self.spec.speed_profile)
         out = self.controller.step(ref, believed)
         left, right = wheel_speeds(out.v, out.w, self.body.geometry)
@@ -129,12 +131,14 @@ class Agent:
             x=x, y=y, theta=truth.theta,
             x_est=believed.x, y_est=believed.y, theta_est=believed.theta,
             P_xx=cov[0, 0], P_xy=cov[0, 1], P_yy=cov[1, 1], P_tt=cov[2, 2], P_xt=cov[0, 2], P_yt=cov[1, 2],
+            x_odo=odometry.x, y_odo=odometry.y, theta_odo=odometry.theta,
             e1=out.e1, e2=out.e2, e3=out.e3, J=out.J, g=out.g, dJdt=out.dJdt, g_bound=out.g_bound,
             v_cmd=out.v, w_cmd=out.w, wl_cmd=left, wr_cmd=right, cmd_dropped=float(dropped),
             wl_motor=wl_motor, wr_motor=wr_motor, enc_l=enc_l, enc_r=enc_r, gyro=self.latest["gyro"],
             fix_x=fix[0], fix_y=fix[1], fix_t=fix[2],
             fix_applied=sum(u.applied for u in fixes_done),
             fix_rejected=sum(u.status == "rejected" for u in fixes_done),
+            fix_deweighted=sum(u.status == "deweighted" for u in fixes_done),
             fix_stale=sum(u.status == "stale" for u in fixes_done), fix_nis=fix_nis,
             gyro_applied=sum(u.applied for u in gyro_done),
             gyro_nis=np.mean([u.nis for u in gyro_done]) if gyro_done else np.nan,

@@ -23,6 +23,7 @@ COLUMNS = (
     "x", "y", "theta",  # ground truth (axle frame)
     "x_est", "y_est", "theta_est",  # the pose the controller believed
     "P_xx", "P_xy", "P_yy", "P_tt", "P_xt", "P_yt",  # the estimator's covariance of it (m^2, m rad, rad^2)
+    "x_odo", "y_odo", "theta_odo",  # dead reckoning of the same encoder readings: odometry alone's belief
     "e1", "e2", "e3", "J", "g",  # eq 7, eq 17 and the gain used for this tick's command
     "dJdt", "g_bound",  # eq 22 as used by eq 23; -1/+1 when eq 23 hit g_min/g_max
     "v_cmd", "w_cmd",  # u1, u2 of eqs 9-10
@@ -32,7 +33,8 @@ COLUMNS = (
     "enc_l", "enc_r",  # latest encoder counts
     "gyro",  # latest gyro reading, rad/s
     "fix_x", "fix_y", "fix_t",  # latest position fix delivered since the previous tick, and when it was taken
-    "fix_applied", "fix_rejected",  # fixes the estimator applied / gated out this tick
+    "fix_applied", "fix_rejected",  # fixes the estimator applied (deweighted ones too) / gated out this tick
+    "fix_deweighted",  # fixes outside the gate applied with their noise scaled up (gate_action deweight)
     "fix_stale", "fix_nis",  # fixes older than its history this tick; mean NIS of the gated ones (both kinds)
     "gyro_applied", "gyro_nis",  # gyro readings the estimator applied this tick, their mean NIS
     "phi_l", "phi_r",  # true wheel angles, rad
@@ -45,9 +47,11 @@ COLUMN = {name: index for index, name in enumerate(COLUMNS)}
 #: The trace.npz format this runner writes. 1 (no `version` in the meta): the 50 COLUMNS, with
 #: wl_motor, wr_motor recorded before the motors' speed limit. 2: the meta holds `version`; the motor
 #: columns hold what the motors got. 3: `fix_stale` added; `fix_nis` is the mean NIS of every gated fix
-#: of the tick (applied or rejected), was the last applied one's. A reader takes any version up to its
-#: own (columns it does not know are dropped, columns the file lacks are NaN) and refuses newer ones.
-TRACE_FORMAT = 3
+#: of the tick (applied or rejected), was the last applied one's. 4: `x_odo, y_odo, theta_odo` and
+#: `fix_deweighted` added.
+#: A reader takes any version up to its own (columns it does not know are dropped, columns the file
+#: lacks are NaN) and refuses newer ones.
+TRACE_FORMAT = 4
 
 #: The columns of timeseries.csv, in order: the trace's, then the labels of the robot's disturbance
 #: events since its previous tick ("; "-separated, empty when none).
