@@ -34,6 +34,7 @@ from runner.render.quiet import VERBOSE_ENV
 from runner.scenario.yamlsource import ReadLimits
 
 EXIT_OK, EXIT_FAILED, EXIT_INVALID = 0, 1, 2
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE  # what a shell reports for a process SIGPIPE ended
 COMMANDS = ("run", "bless", "check", "render", "report", "lint", "schema")
 
 
@@ -193,6 +194,18 @@ def _is_results(path: Path, results_root: Path | None) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The `runner` command: its exit code. A reader that closes the pipe early (`runner ... | head`)
+    ends it as SIGPIPE would, without a traceback (the staged results folders are not left half-written)."""
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        # Python ignores SIGPIPE, so the write raised: point stdout at /dev/null so that the flush at
+        # exit does not raise again, and exit as a process killed by SIGPIPE does.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
+
+
+def _main(argv: list[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] not in COMMANDS and not argv[0].startswith("-"):
         argv.insert(0, "run")

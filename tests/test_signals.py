@@ -167,3 +167,15 @@ def test_render_workers_die_with_a_killed_parent(tmp_path):
     runner.send_signal(signal.SIGKILL)
     runner.wait()
     assert_no_survivors(runner.pid)
+
+
+def test_a_reader_that_closes_the_pipe_ends_the_command_quietly():
+    """`runner schema | head -1`: the schema (~140 kB) overflows the pipe, the write fails, and the
+    command ends as SIGPIPE would (exit 141) with nothing on stderr, not a BrokenPipeError traceback."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "runner", "schema"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    assert proc.stdout.readline().strip() == b"{"
+    proc.stdout.close()
+    _, stderr = proc.communicate(timeout=60)
+    assert (proc.returncode, stderr) == (128 + signal.SIGPIPE, b"")
