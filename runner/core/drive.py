@@ -26,8 +26,9 @@ def wheel_speeds(v: float, w: float, geometry: DriveGeometry) -> tuple[float, fl
     half_track = 0.5 * geometry.track_width
     left = (v - w * half_track) / geometry.wheel_radius  # eq 3
     right = (v + w * half_track) / geometry.wheel_radius  # eq 2
+    limit = geometry.max_wheel_speed
     peak = max(abs(left), abs(right))
-    if peak > geometry.max_wheel_speed:
-        scale = geometry.max_wheel_speed / peak
-        left, right = left * scale, right * scale
+    if peak > limit:
+        scale = limit / peak  # (peak * scale) may round one ulp above the limit: clamp it back
+        left, right = (max(-limit, min(limit, speed * scale)) for speed in (left, right))
     return left, right
