@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import copy
 import functools
 import inspect
 import re
@@ -92,7 +93,8 @@ def number_problems(
 
 @functools.cache
 def _adapter(cls: Any, name: str) -> TypeAdapter:
-    field = cls.model_fields[name]
+    field = copy.copy(cls.model_fields[name])
+    field.validate_default = None  # a model-field setting, which a bare type warns about
     return TypeAdapter(Annotated[field.annotation, field])  # type: ignore[arg-type]  # the FieldInfo carries bounds and discriminator
 
 
