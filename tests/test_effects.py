@@ -32,6 +32,17 @@ def test_motor_columns_show_the_targets_after_the_motor_speed_limit(write_yaml):
     assert np.max(robot["wr_cmd"][t >= 3.0]) > 0.2 * TOP_SPEED  # the limit bites
 
 
+def test_a_motor_fault_acts_at_once_on_a_held_command(write_yaml):
+    """Every command is lost from 2 s on, so the motors hold the last one; a motor fault at 3 s
+    clips that held target at once, not when a new command arrives (none will)."""
+    robot = run(
+        write_yaml, "{type: link, at: 2.0, drop_prob: 1.0}", "{type: motor, at: 3.0, speed_scale: 0.2}"
+    )
+    t, fastest = robot["t"], np.maximum(np.abs(robot["wl_motor"]), np.abs(robot["wr_motor"]))
+    assert np.min(fastest[(t >= 2.0) & (t < 3.0 - 1e-9)]) > 0.2 * TOP_SPEED  # the held command
+    assert np.all(fastest[t >= 3.0 - 1e-9] == pytest.approx(0.2 * TOP_SPEED, rel=1e-12))
+
+
 def test_overlapping_motor_faults_multiply_and_the_inner_end_keeps_the_outer(write_yaml):
     robot = run(
         write_yaml,

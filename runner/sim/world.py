@@ -67,7 +67,8 @@ class SimRobot:
         self.max_torque: tuple[float, float] = max_torque
         self.torque_limit = max_torque  # what the motors can do now (motor degradation lowers it)
         self.speed_limit = (geometry.max_wheel_speed,) * 2
-        self.motor_targets = (0.0, 0.0)  # the velocity targets last sent to the motors, rad/s
+        self.requested = (0.0, 0.0)  # the velocity targets last asked for, rad/s
+        self.motor_targets = (0.0, 0.0)  # the velocity targets last sent to the motors (clipped), rad/s
         self._axle_in_base = axle_in_base
         self._wheel_friction = tuple(
             pybullet.getDynamicsInfo(body, j, physicsClientId=client)[1] for j in joints
@@ -102,6 +103,7 @@ class SimRobot:
         """Velocity-motor targets in rad/s, clipped to the motors' present speed limits (kept in
         `motor_targets`), driven with at most their present torque limits."""
         (limit_l, limit_r) = self.speed_limit
+        self.requested = (left, right)
         self.motor_targets = (min(max(left, -limit_l), limit_l), min(max(right, -limit_r), limit_r))
         pybullet.setJointMotorControlArray(
             self.body,
@@ -143,9 +145,10 @@ class SimRobot:
     def set_motor_scales(self, torque: tuple[float, float], speed: tuple[float, float]) -> None:
         """Limit the motors (left, right) to these fractions of the URDF's torque and speed limits.
 
-        The new limits act from the next `set_wheel_speeds`."""
+        The new limits act at once on the targets in force (a held command too)."""
         self.torque_limit = tuple(m * s for m, s in zip(self.max_torque, torque, strict=True))
         self.speed_limit = tuple(self.geometry.max_wheel_speed * s for s in speed)
+        self.set_wheel_speeds(*self.requested)
 
     def set_wheel_friction(self, wheel: int, longitudinal: float | None, lateral: float | None) -> None:
         """Give wheel 0 (left) or 1 (right) these ground friction coefficients; None restores the URDF's.
