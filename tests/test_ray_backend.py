@@ -59,6 +59,21 @@ def test_a_ray_cluster_that_is_not_there_is_a_one_line_usage_error(tmp_path, mon
     assert len(err) == 1 and "auto" in err[0]
 
 
+def test_an_address_where_nothing_listens_fails_in_seconds_not_minutes(tmp_path, capsys):
+    """Ray's own join retries for minutes; a closed local port is refused at once."""
+    import socket
+
+    pytest.importorskip("ray", reason="Ray is an optional extra: pip install '.[ray]'")
+    (tmp_path / "s.yaml").write_text(SCENARIO)
+    with socket.socket() as probe:  # a port that was free a moment ago: nothing listens there
+        probe.bind(("127.0.0.1", 0))
+        address = f"127.0.0.1:{probe.getsockname()[1]}"
+    args = [str(tmp_path / "s.yaml"), "--backend", "ray", "--address", address]
+    assert main([*args, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"cannot join Ray at {address}: nothing accepts a connection" in err[0]
+
+
 ray = pytest.importorskip("ray", reason="Ray is an optional extra: pip install '.[ray]'")
 
 

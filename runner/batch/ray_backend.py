@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import signal
+import socket
 import sys
 import tempfile
 from collections.abc import Callable
@@ -28,6 +29,8 @@ from runner.results import folder_files, write_folder
 
 #: How often the driver looks for a stop request while it waits for tasks, s.
 POLL = 0.25
+#: How long a cluster's HOST:PORT may take to accept a connection before it counts as not there, s.
+CONNECT_TIMEOUT = 5.0
 INSTALL_HINT = "the Ray backend needs Ray: pip install 'diffdrive-runner[ray]' (or pip install '.[ray]')"
 
 
@@ -74,6 +77,20 @@ def _urdfs(job: Job) -> dict[str, bytes]:
     return {robot.urdf: Path(robot.urdf).read_bytes() for robot in job.scenario.robots}
 
 
+def unreachable(address: str | None) -> str | None:
+    """Why a cluster's "HOST:PORT" (or "ray://HOST:PORT") does not accept a TCP connection within
+    CONNECT_TIMEOUT, or None (also for "auto" and anything else Ray parses itself). Ray's own join
+    retries for minutes at an address where nothing listens; this answers in seconds."""
+    host, colon, port = (address or "").removeprefix("ray://").rpartition(":")
+    if not colon or not host or not port.isdigit():
+        return None
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT):
+            return None
+    except OSError as exc:
+        return f"nothing accepts a connection at {host}:{port} ({exc.strerror or exc})"
+
+
 def run_ray(
     jobs: list[Job],
     workers: int,
@@ -92,6 +109,9 @@ def run_ray(
     if started:
         local = {"num_cpus": workers} if address is None else {}
         ours = {sig: signal.getsignal(sig) for sig in SIGNALS}
+        problem = unreachable(address)
+        if problem:
+            raise RayUnavailable(f"cannot join Ray at {address}: {problem}")
         try:
             ray.init(address=address, include_dashboard=False, log_to_driver=False, **local)
         except ConnectionError as exc:  # `--address auto` with no Ray running, say
