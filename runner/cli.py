@@ -28,7 +28,7 @@ from pathlib import Path
 
 import yaml
 
-from runner.errors import ScenarioError
+from runner.errors import RunnerError, ScenarioError
 from runner.progress import bar
 from runner.render.quiet import VERBOSE_ENV
 from runner.scenario.yamlsource import ReadLimits
@@ -360,7 +360,7 @@ def _render(args) -> int:
                 print(f"{folder}: cannot render: {where}: {error['msg'].removeprefix('Value error, ')}",
                       file=sys.stderr)  # fmt: skip
             status = EXIT_INVALID
-        except (OSError, ValueError, VideoError) as exc:
+        except (OSError, ValueError, VideoError, RunnerError) as exc:  # RunnerError: a URDF will not load
             print(f"{folder}: cannot render: {exc}", file=sys.stderr)
             status = EXIT_INVALID
     return status

@@ -15,3 +15,25 @@ def write_yaml(tmp_path):
         return path
 
     return write
+
+
+@pytest.fixture
+def mesh_urdf(tmp_path):
+    """A package-like tree: pkg/urdf/meshbot.urdf, the bundled robot with its body drawn from the mesh
+    it names as ../meshes/body.obj (a unit cube, scaled to the box). Returns the URDF's path."""
+    from runner.assets import BUNDLED_URDF
+
+    box = '<geometry><box size="0.28 0.22 0.08"/></geometry>\n      <material name="body"/>'
+    mesh = '<geometry><mesh filename="../meshes/body.obj" scale="0.28 0.22 0.08"/></geometry>\n'
+    text = BUNDLED_URDF.read_text(encoding="utf-8")
+    assert box in text
+    urdf = tmp_path / "pkg" / "urdf" / "meshbot.urdf"
+    urdf.parent.mkdir(parents=True)
+    urdf.write_text(text.replace(box, mesh + '      <material name="body"/>', 1), encoding="utf-8")
+    corners = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]
+    faces = [(1, 2, 4, 3), (5, 7, 8, 6), (1, 5, 6, 2), (3, 4, 8, 7), (1, 3, 7, 5), (2, 6, 8, 4)]
+    obj = "".join(f"v {x} {y} {z}\n" for x, y, z in corners)
+    obj += "".join(f"f {a} {b} {c} {d}\n" for a, b, c, d in faces)
+    (tmp_path / "pkg" / "meshes").mkdir()
+    (tmp_path / "pkg" / "meshes" / "body.obj").write_text(obj, encoding="utf-8")
+    return urdf

@@ -83,3 +83,47 @@ def test_a_moved_results_folder_renders_and_names_no_machine_path(tmp_path, monk
 def test_recorded_command_lines_keep_only_the_last_part_of_absolute_paths():
     argv = ["/venv/bin/runner", "/data/s.yaml", "--out=/data/out", "--set", "robots[0].urdf=/a/b.urdf", "r/x"]
     assert portable_argv(argv) == ["runner", "s.yaml", "--out=out", "--set", "robots[0].urdf=b.urdf", "r/x"]
+
+
+MESH_SCENARIO = """
+name: meshy
+duration: 1
+robot:
+  urdf: urdf/meshbot.urdf
+  initial_pose: {x: 1.0, y: 0.0, theta: 1.5707963}
+path: {type: circle, radius: 1.0, period: 20}
+video: {enabled: false}
+"""
+
+
+def test_a_urdf_with_meshes_travels_with_its_results_folder(tmp_path, monkeypatch, mesh_urdf):
+    """The URDF names ../meshes/body.obj: the folder keeps the tree (robots/meshbot/urdf/ and
+    robots/meshbot/meshes/), so it renders after the source is gone, from any working directory."""
+    package = mesh_urdf.parent.parent
+    (package / "s.yaml").write_text(MESH_SCENARIO, encoding="utf-8")
+    runner_cli(monkeypatch, package / "s.yaml", "--out", tmp_path / "out", "--no-figures")
+    folder = tmp_path / "out" / "meshy"
+    tree = folder / "robots" / "meshbot"
+    assert (tree / "urdf" / "meshbot.urdf").read_bytes() == mesh_urdf.read_bytes()
+    assert (tree / "meshes" / "body.obj").read_bytes() == (package / "meshes" / "body.obj").read_bytes()
+    resolved = yaml.safe_load((folder / "scenario.resolved.yaml").read_text(encoding="utf-8"))
+    assert resolved["robots"][0]["urdf"] == "robots/meshbot/urdf/meshbot.urdf"
+
+    moved = tmp_path / "elsewhere" / "meshy"
+    shutil.copytree(folder, moved)
+    shutil.rmtree(tmp_path / "out")
+    package.rename(tmp_path / "gone")
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    runner_cli(monkeypatch, "render", moved, "--video-size", "64x48", "--fps", "2")
+    assert (moved / "meshy.overview.64x48.mp4").stat().st_size > 0
+
+
+def test_a_mesh_the_urdf_names_but_that_is_not_there_is_refused_at_load(monkeypatch, capsys, mesh_urdf):
+    package = mesh_urdf.parent.parent
+    (package / "s.yaml").write_text(MESH_SCENARIO, encoding="utf-8")
+    (package / "meshes" / "body.obj").unlink()
+    assert main(["lint", str(package / "s.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].endswith(
+        "robot.urdf: the URDF names '../meshes/body.obj', which is not a file (relative to the URDF's folder)"
+    )

@@ -162,3 +162,19 @@ def test_sigterm_cancels_the_outstanding_tasks_and_keeps_what_finished(local_ray
     assert 1 <= len(finished) < 8 and len(finished) == first.count(" s: ") + rest.count(" s: ")
     assert all((p / "metrics.json").is_file() for p in finished)
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no staging left
+
+
+def test_a_urdf_with_meshes_runs_on_ray_from_any_working_directory(
+    local_ray, tmp_path, monkeypatch, mesh_urdf
+):
+    """The task carries the URDF's tree (../meshes/body.obj too): the worker's copy loads, and the
+    results folder holds the same tree as a local run's."""
+    package = mesh_urdf.parent.parent
+    scenario = "name: meshy\nduration: 1\nrobot: {urdf: urdf/meshbot.urdf}\n"
+    (package / "s.yaml").write_text(scenario + "path: {type: circle, radius: 1.0, period: 20}\n")
+    monkeypatch.chdir(tmp_path)  # not the package: relative mesh names must not resolve by luck
+    flags = ["--no-video", "--no-figures", "--out", str(tmp_path / "out")]
+    assert main([str(package / "s.yaml"), "--backend", "ray", "--jobs", "1", *flags]) == 0
+    tree = tmp_path / "out" / "meshy" / "robots" / "meshbot"
+    assert (tree / "meshes" / "body.obj").read_bytes() == (package / "meshes" / "body.obj").read_bytes()
+    assert (tree / "urdf" / "meshbot.urdf").read_bytes() == mesh_urdf.read_bytes()

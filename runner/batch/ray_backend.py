@@ -5,7 +5,8 @@ The same contract as the local pool (`runner.batch.jobs.run_jobs`): jobs in, res
 temporary folder on its worker and sends back the JobResult with the folder's files as bytes; this
 process (the driver) writes every results folder, staged and swapped in as a local run does
 (`runner.results.write_folder`), so workers need no shared file system: the robots' URDF files
-travel with the task (a URDF's meshes do not: keep them at one path on every machine). A job that
+travel with the task, with the meshes and textures they name relative to themselves (package:// and
+absolute names do not: keep those at one path on every machine). A job that
 crashes or diverges comes back as a failed JobResult as it would locally; a task whose worker dies
 (killed, out of memory, its node lost) is a "died" result naming Ray's error.
 
@@ -26,6 +27,7 @@ from runner.batch.jobs import Job, JobResult, run_job
 from runner.batch.signals import SIGNALS, StopRequest
 from runner.progress import bar
 from runner.results import folder_files, write_folder
+from runner.scenario.urdf_check import urdf_tree
 
 #: How often the driver looks for a stop request while it waits for tasks, s.
 POLL = 0.25
@@ -51,19 +53,23 @@ def require_ray():
     return ray
 
 
-def run_on_worker(job: Job, urdfs: dict[str, bytes]) -> tuple[JobResult, dict[str, bytes] | None]:
+def run_on_worker(
+    job: Job, urdfs: dict[str, dict[str, bytes]]
+) -> tuple[JobResult, dict[str, bytes] | None]:
     """A Ray task's body: run `job` in a temporary folder; its result and the folder's files (None: none).
 
-    `urdfs` are the robots' URDF files by the driver's path: the worker writes them into the folder
-    too (under their own file names, so the results folder's `robots/` is the same) and runs those.
+    `urdfs` are the robots' URDF trees by the driver's URDF path (`_urdfs`): the worker writes each
+    into the folder with the same relative paths (so the results folder's `robots/` is the same) and
+    runs the URDF there.
     """
     with tempfile.TemporaryDirectory(prefix="runner-ray-") as tmp:
         here = {}
-        for k, (source, content) in enumerate(sorted(urdfs.items())):
-            path = Path(tmp, "urdf", str(k), Path(source).name)
-            path.parent.mkdir(parents=True)
-            path.write_bytes(content)
-            here[source] = str(path)
+        for k, (source, tree) in enumerate(sorted(urdfs.items())):
+            for relative, content in tree.items():
+                path = Path(tmp, "urdf", str(k), relative)
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_bytes(content)
+            here[source] = str(Path(tmp, "urdf", str(k), next(iter(tree))))
         robots = [robot.model_copy(update={"urdf": here[robot.urdf]}) for robot in job.scenario.robots]
         scenario = job.scenario.model_copy(update={"robots": robots})
         out_root = None if job.out_root is None else Path(tmp, "out")
@@ -72,9 +78,14 @@ def run_on_worker(job: Job, urdfs: dict[str, bytes]) -> tuple[JobResult, dict[st
     return dataclasses.replace(result, out_dir=None), files
 
 
-def _urdfs(job: Job) -> dict[str, bytes]:
-    """The job's URDF files, read here (the driver): workers need not have them."""
-    return {robot.urdf: Path(robot.urdf).read_bytes() for robot in job.scenario.robots}
+def _urdfs(job: Job) -> dict[str, dict[str, bytes]]:
+    """The job's URDF trees (`urdf_tree`: the URDF first, then its assets, by relative path), read
+    here (the driver): workers need not have them."""
+    trees = {}
+    for robot in job.scenario.robots:
+        root, files = urdf_tree(robot.urdf)
+        trees[robot.urdf] = {f.as_posix(): (root / f).read_bytes() for f in files}
+    return trees
 
 
 def unreachable(address: str | None) -> str | None:

@@ -82,6 +82,9 @@ def physical_problems(scenario, max_file_bytes: int) -> list[tuple[tuple, str]]:
             problem = facts[robot.name].wheel_problem(getattr(robot, key))
             if problem:
                 out.append((("robots", i, key), problem))
+        missing = facts[robot.name].missing_asset(robot.urdf)
+        if missing:
+            out.append((("robots", i, "urdf"), missing))
     for i, dist in enumerate(scenario.disturbances):
         here = ("disturbances", i)
         duration = getattr(dist, "duration", None)

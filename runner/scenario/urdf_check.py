@@ -1,4 +1,5 @@
-"""What lint needs from a URDF, read with xml.etree (not PyBullet): wheel joints, base mass, top speed.
+"""What lint needs from a URDF, read with xml.etree (not PyBullet): wheel joints, base mass, top speed,
+and the mesh and texture files it names (which a results folder and a Ray task must carry along).
 
 Errors never quote the file: it may not be a URDF at all.
 """
@@ -7,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,10 +21,20 @@ _WHEEL_TYPES = ("continuous", "revolute")
 
 @dataclass(frozen=True)
 class UrdfFacts:
-    """base_mass (kg) of the root link; per joint: (type, radius m, speed limit rad/s); None: unknown."""
+    """base_mass (kg) of the root link; per joint: (type, radius m, speed limit rad/s); None: unknown.
+    assets: the mesh and texture file names it gives relative to its own folder, as written (PyBullet
+    resolves them there; package:// and absolute names are left to PyBullet's search)."""
 
     base_mass: float | None
     joints: dict[str, tuple[str, float | None, float | None]]
+    assets: tuple[str, ...] = ()
+
+    def missing_asset(self, urdf: str) -> str | None:
+        """A problem naming the first asset that is not a file next to `urdf`, or None."""
+        for name in self.assets:
+            if not (Path(urdf).parent / name).is_file():
+                return f"the URDF names {name!r}, which is not a file (relative to the URDF's folder)"
+        return None
 
     def wheel_problem(self, joint: str) -> str | None:
         if joint not in self.joints:
@@ -70,7 +82,25 @@ def _parse(path: str, _mtime: int, _size: int, max_bytes: int) -> UrdfFacts:
         sphere_or_cylinder = None if link is None else link.find("collision/geometry/*[@radius]")
         radius = _number(sphere_or_cylinder, "radius")
         joints[joint.get("name")] = (joint.get("type"), radius, _number(joint.find("limit"), "velocity"))
-    return UrdfFacts(base_mass, joints)
+    return UrdfFacts(base_mass, joints, _relative_assets(root))
+
+
+def _relative_assets(root: ET.Element) -> tuple[str, ...]:
+    named = (e.get("filename", "") for e in root.iter() if e.tag in ("mesh", "texture"))
+    return tuple(dict.fromkeys(n for n in named if n and "://" not in n and not Path(n).is_absolute()))
+
+
+def urdf_tree(urdf: str) -> tuple[Path, list[Path]]:
+    """The folder holding a URDF and every asset it names relative to itself (their deepest common
+    folder, so `../meshes/` is in it), and their paths relative to that folder, the URDF first.
+    Copied to another folder with those relative paths, the URDF loads there as it does here.
+    For a URDF that a loaded scenario names (its size was checked then): it is read whole."""
+    source = Path(urdf)
+    assets = urdf_facts(urdf, max(1, source.stat().st_size)).assets
+    files = [source, *(source.parent / name for name in assets)]
+    absolute = [Path(os.path.normpath(f.absolute())) for f in files]
+    root = Path(os.path.commonpath([f.parent for f in absolute]))
+    return root, [f.relative_to(root) for f in absolute]
 
 
 def _number(element, attribute: str) -> float | None:
