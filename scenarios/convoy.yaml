@@ -26,3 +26,5 @@ robots:
       speed: 0.3
       points: [[3.0, -2.0], [3.0, 2.0], [0.0, 3.2], [-3.0, 2.0], [-3.0, -2.0], [0.0, -3.2]]
     speed_profile: {type: ramp, accel: 0.2}
+# Four robots over a 6.4 m loop: at 640x480 each would be about 12 px across; at 1280x720, 25.
+video: {size: 1280x720}
