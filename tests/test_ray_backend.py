@@ -150,7 +150,9 @@ def test_sigterm_cancels_the_outstanding_tasks_and_keeps_what_finished(local_ray
     command += ["--out", str(out), "--json", str(summary)]
     batch = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
-        first = batch.stdout.readline()  # the first finished run's line
+        first = ""
+        while " s: " not in first and batch.poll() is None:  # the first finished run's line (Ray
+            first += batch.stdout.readline()  # may print a line of its own before it)
         batch.send_signal(signal.SIGTERM)
         rest = batch.communicate(timeout=60)[0]
     finally:
