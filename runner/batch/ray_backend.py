@@ -53,9 +53,7 @@ def require_ray():
     return ray
 
 
-def run_on_worker(
-    job: Job, urdfs: dict[str, dict[str, bytes]]
-) -> tuple[JobResult, dict[str, bytes] | None]:
+def run_on_worker(job: Job, urdfs: dict[str, dict[str, bytes]]) -> tuple[JobResult, dict[str, bytes] | None]:
     """A Ray task's body: run `job` in a temporary folder; its result and the folder's files (None: none).
 
     `urdfs` are the robots' URDF trees by the driver's URDF path (`_urdfs`): the worker writes each

@@ -78,7 +78,11 @@ class TruthEstimator:
 
     @classmethod
     def build(
-        cls, config: TruthConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig,
+        cls,
+        config: TruthConfig,
+        initial: Pose,
+        geometry: DriveGeometry,
+        sensors: SensorsConfig,
         track_width: float,
     ) -> TruthEstimator:
         return cls()
@@ -95,7 +99,11 @@ class OdometryEstimator:
 
     @classmethod
     def build(
-        cls, config: OdometryConfig, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig,
+        cls,
+        config: OdometryConfig,
+        initial: Pose,
+        geometry: DriveGeometry,
+        sensors: SensorsConfig,
         track_width: float,
     ) -> OdometryEstimator:
         """Dead reckoning with the URDF's wheel radius and the odometry model's track width (m)."""
@@ -131,7 +139,11 @@ class EkfFusion:
 
     @classmethod
     def build(
-        cls, config: EkfSpec, initial: Pose, geometry: DriveGeometry, sensors: SensorsConfig,
+        cls,
+        config: EkfSpec,
+        initial: Pose,
+        geometry: DriveGeometry,
+        sensors: SensorsConfig,
         track_width: float,
     ) -> EkfFusion:
         return cls(config, initial, geometry, sensors, track_width)
