@@ -1,10 +1,13 @@
 """Each disturbance measurably acts on the trace, and not before its time."""
 
+import re
+
 import numpy as np
 import pytest
 
 import runner
 from runner.scenario.schema import load_scenario
+from runner.trace.record import COLUMN
 
 BASE = """
 name: d
@@ -101,3 +104,18 @@ def test_recovery_metrics(write_yaml):
     assert d["kind"] == "push" and d["t"] == 2.0
     assert d["peak_position_error"] > 0.05
     assert 0.0 < d["recovery_time"] < 4.0
+
+
+def test_a_payload_that_blows_the_solver_up_is_a_divergence_not_a_run_of_garbage(write_yaml):
+    """1e308 kg (found by the slow fuzz): PyBullet's wheel angles go NaN while the base pose stays
+    finite; the encoders cast NaN to counts. The run now ends there, failed, with the reason."""
+    path = write_yaml("""
+name: heavy
+duration: 3
+disturbances:
+  - {type: payload, mass: 1.0e+308, at: 1.0}
+path: {type: circle, radius: 1.0, period: 20}
+""")
+    trace = runner.run(load_scenario(path)).trace
+    assert re.fullmatch(r"robot 'robot': non-finite wheel angles at t = 1\.\d\d s", trace.failure)
+    assert np.all(np.isfinite(trace.robots[0].data[:, [COLUMN["enc_l"], COLUMN["phi_l"]]]))

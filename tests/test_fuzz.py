@@ -14,6 +14,7 @@ import random
 import shutil
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -149,9 +150,13 @@ def _run_briefly(corpus, raw: bytes) -> int:
     except ScenarioError:
         return 0  # 0.5 s is shorter than its control period
     try:
-        engine.run(scenarios[0])
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)  # a NaN cast to counts is garbage, not a run
+            engine.run(scenarios[0])
     except RunnerError:
         return 1
+    except Exception as exc:  # noqa: BLE001 - this is what the fuzz looks for
+        raise AssertionError(f"{type(exc).__name__}: {exc} from {raw[:2000]!r}") from exc
     return 0
 
 

@@ -85,6 +85,8 @@ class Agent:
         """Sample the sensors due at this physics step; their readings wait for the next tick."""
         if step % self.encoder_steps == 0:
             self.angles = (step, self.body.wheel_angles())
+            if not all(map(math.isfinite, self.angles[1])):  # the solver blew up (a 1e308 kg payload, say)
+                raise Diverged(f"robot {self.spec.name!r}: non-finite wheel angles at t = {t:.2f} s")
             reading = self.encoders.read(t, self.angles[1])
             self.pending.append(reading)
             self.latest["enc"] = (reading.left, reading.right)
