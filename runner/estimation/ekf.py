@@ -13,7 +13,7 @@ the filter that would have received it on time (bit for bit when t_m falls on a 
 that filter with the reading split at t_m). A measurement at the filter's start time t0 applies to the
 initial state (before every reading) while the start is still in the history. One older than the
 history is "stale": counted in `stats` and returned, never applied. Measurements re-applied in a
-replay keep the gate decision (and covariance inflation) they got first; the gyro is not gated (a
+replay keep the gate decision (and R scaling or P inflation) they got first; the gyro is not gated (a
 slipping wheel shows as a large gyro NIS, and the gyro is then the sensor to trust).
 
 Gate. A fix whose NIS y^T S^-1 y exceeds the chi-square quantile gamma is an outlier of the filter's
