@@ -1,11 +1,13 @@
 """Batches, criteria, seeds, baselines and CI reports, through the CLI as a CI job would use them."""
 
+import errno
 import json
 import re
 import xml.etree.ElementTree as ET
 
 import pytest
 
+from runner import results as batch_results
 from runner.batch import jobs as batch
 from runner.cli import main
 
@@ -76,6 +78,47 @@ def test_a_crash_is_an_error_with_its_reason_and_junit_stays_well_formed(suite, 
     assert "crashed: ZeroDivisionError: boom" in error.get("message")
     rows = {r["scenario"]: r for r in json.loads(summary.read_text())["rows"]}
     assert rows["b"]["status"] == "error" and rows["a"]["status"] == "passed"
+
+
+def test_a_full_disk_while_writing_is_one_line_and_leaves_the_older_results(
+    suite, tmp_path, monkeypatch, capsys
+):
+    """ENOSPC after timeseries.csv and trace.npz were staged: b's row says why in one line, its older
+    folder stays as it was, no staging is left behind (no hidden entry), and the batch goes on."""
+    assert run_cli(tmp_path, str(suite), "--jobs", "1") == 0
+    for name in "ab":  # a mark of the older folders: a folder written again loses it
+        (tmp_path / "out" / name / "older").write_text("x")
+    real = batch_results.write_tum
+
+    def disk_full_on_b(trace, folder):
+        if trace.scenario["name"] == "b":
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(trace, folder)
+
+    monkeypatch.setattr(batch_results, "write_tum", disk_full_on_b)
+    capsys.readouterr()
+    assert run_cli(tmp_path, str(suite), "--jobs", "1") == 1
+    out = capsys.readouterr().out
+    assert re.search(
+        r"^b: failed: cannot write the results: \[Errno 28\] No space left on device$", out, re.M
+    )
+    assert (tmp_path / "out" / "b" / "older").is_file() and (
+        tmp_path / "out" / "b" / "metrics.json"
+    ).is_file()
+    assert not (tmp_path / "out" / "a" / "older").exists()  # the others were written as usual
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["a", "b", "c", "report"]
+
+
+def test_ffmpeg_errors_are_one_line_and_name_a_full_disk():
+    from runner.render.ffmpeg import _reason
+
+    log = (
+        "[out#0/mp4 @ 0x5558e006e400] Error writing trailer: No space left on device\n"
+        "[out#0/mp4 @ 0x5558e006e400] Error closing file: No space left on device\n"
+    )
+    assert _reason(log) == "Error writing trailer: No space left on device"
+    assert _reason("[vf#0:0 @ 0x1] first\n[out#0/mp4 @ 0x2] the last one\n") == "the last one"
+    assert _reason("") == "no message"
 
 
 def test_criteria_pass_and_fail_with_their_values(suite, tmp_path, capsys):

@@ -22,8 +22,9 @@ from runner.api import run
 from runner.batch.plan import consistency_folder, folder_names
 from runner.batch.pool import run_pool
 from runner.batch.signals import StopRequest
-from runner.errors import RobotModelError
+from runner.errors import RobotModelError, RunnerError
 from runner.progress import bar
+from runner.render.ffmpeg import EncoderError
 from runner.results import remove_stale_staging, write_atomically
 from runner.scenario.schema import Scenario
 
@@ -62,6 +63,10 @@ def jobs_for(scenarios: list[Scenario], seeds: int | None, out_root: Path | None
     return jobs
 
 
+class ResultsNotWritten(RunnerError):
+    """A run finished but its results folder could not be written."""
+
+
 def run_job(job: Job) -> JobResult:
     """Run one job (in a worker process), write its folder, and report; never raises for the run itself."""
     scenario = job.scenario
@@ -75,10 +80,15 @@ def run_job(job: Job) -> JobResult:
             frames = round(scenario.duration * scenario.video.fps) if job.show_progress else 0
             with bar(frames, f"{scenario.name} video", "frame") as shown:
                 on_frame = (lambda done, total: shown(done)) if shown else None
-                out = result.write(job.out_root, on_frame, None if job.show_progress else 1)
+                try:
+                    out = result.write(job.out_root, on_frame, None if job.show_progress else 1)
+                except (OSError, EncoderError) as exc:  # a full disk, a folder not writable
+                    raise ResultsNotWritten(f"cannot write the results: {exc}") from exc
         kind, metrics, failure = "finished", result.metrics, result.trace.failure
     except RobotModelError as exc:
         kind, metrics, failure, out = "invalid", None, str(exc), None
+    except ResultsNotWritten as exc:  # nothing half-written: the folder is staged and swapped in whole
+        kind, metrics, failure, out = "crashed", None, str(exc), None
     except Exception as exc:  # a crash in one scenario must not take the batch down
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f" ({Path(last.filename).name}:{last.lineno})"

@@ -8,6 +8,7 @@ settings are joined without re-encoding (concat demuxer, `-c copy`).
 from __future__ import annotations
 
 import contextlib
+import re
 import subprocess
 import tempfile
 from fractions import Fraction
@@ -49,6 +50,17 @@ def rate(fps: float) -> str:
     return f"{fraction.numerator}/{fraction.denominator}"
 
 
+def _reason(message: str) -> str:
+    """ffmpeg's error output as one line: a full disk if it says so, else its last line, without the
+    '[out#0/mp4 @ 0x...]' tags."""
+    lines = [re.sub(r"^(\[[^\]]*\]\s*)+", "", line).strip() for line in message.splitlines()]
+    lines = [line for line in lines if line]
+    full = [line for line in lines if "No space left on device" in line]
+    if full:
+        return full[0]
+    return lines[-1][:500] if lines else "no message"
+
+
 class _Ffmpeg:
     """One ffmpeg child process with its error output kept in a temporary file."""
 
@@ -68,7 +80,7 @@ class _Ffmpeg:
         message = self._log.read().decode(errors="replace").strip()
         self._log.close()
         if code != 0:
-            raise EncoderError(f"ffmpeg failed (exit code {code}): {message[-2000:]}")
+            raise EncoderError(f"ffmpeg failed (exit code {code}): {_reason(message)}")
 
     def kill(self) -> None:
         """Stop the process if it still runs (its output file is then incomplete)."""
