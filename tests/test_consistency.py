@@ -30,21 +30,26 @@ SCENARIO = "scenarios/circle_drift.yaml"
 
 
 def replay_run(
-    spec, seed: int, duration: float, odometry: list | None = None, gyro_per_tick: int = 1
+    spec, seed: int, duration: float, odometry: list | None = None, gyro_hz: float | None = None
 ) -> RobotTrace:
     """One run of robot `spec` on its circle, recorded like the engine's agent records it; with a
     list `odometry`, the dead-reckoned pose of the same encoder readings is appended to it per tick.
-    The encoders read once per control tick, the gyro `gyro_per_tick` times."""
+    The encoders read once per control tick, the gyro at `gyro_hz` (None: the control rate; a whole
+    number of readings per tick, or of ticks per reading)."""
     ts = spec.controller.Ts
+    period = ts if gyro_hz is None else 1.0 / gyro_hz
+    per_tick, every = max(1, round(ts / period)), max(1, round(period / ts))
+    settings = spec.sensors.with_rates(1.0 / ts)
+    settings = settings.model_copy(update={"gyro": settings.gyro.model_copy(update={"rate": 1.0 / period})})
     sensors = draw_calibration(spec.sensors, stream(seed, spec.name, "calibration"))
     encoders = Encoders(sensors.encoders, stream(seed, spec.name, "encoders"), ts)
-    gyro = Gyro(sensors.gyro, stream(seed, spec.name, "gyro"), ts / gyro_per_tick)
+    gyro = Gyro(sensors.gyro, stream(seed, spec.name, "gyro"), period)
     fix = PositionFix(sensors.fix, stream(seed, spec.name, "fix"))
     fix_every = round(1.0 / (sensors.fix.rate * ts))
     ref = spec.path.reference(0.0, spec.speed_profile)
     pose = Pose(ref.x, ref.y, ref.theta)
     track = odometry_track_width(GEOMETRY, sensors)
-    fusion = EkfFusion(spec.estimator, pose, GEOMETRY, spec.sensors, track)
+    fusion = EkfFusion(spec.estimator, pose, GEOMETRY, settings, track)
     dead_reckoning = OdometryEstimator(pose, GEOMETRY.wheel_radius, track, sensors.encoders.ticks_per_rev)
     half, r = 0.5 * GEOMETRY.track_width, GEOMETRY.wheel_radius
     rates = np.array([ref.v - ref.w * half, ref.v + ref.w * half]) / r  # wheel speeds, rad/s
@@ -63,10 +68,11 @@ def replay_run(
                 pose.x + chord * math.cos(mid), pose.y + chord * math.sin(mid), wrap_angle(pose.theta + dth)
             )
         readings = [encoders.read(t, tuple(angles))]
-        rate = wrap_angle(pose.theta - heading_before) / ts  # constant over the tick on the circle
-        times = [t - ts * j / gyro_per_tick for j in reversed(range(gyro_per_tick if k else 1))]
-        readings += [gyro.read(t_gyro, rate) for t_gyro in times]
-        heading_before = pose.theta
+        if k % every == 0:  # the mean rate since the last reading: constant on the circle
+            rate = wrap_angle(pose.theta - heading_before) / (every * ts)
+            times = [t - period * j for j in reversed(range(per_tick if k else 1))]
+            readings += [gyro.read(t_gyro, rate) for t_gyro in times]
+            heading_before = pose.theta
         if k % fix_every == 0:
             fix.measure(t, pose.x, pose.y)
         readings += fix.deliver(t)
@@ -126,12 +132,26 @@ def test_an_overconfident_filter_fails_the_ensemble_test(circle_drift_ekf):
 def test_a_gyro_five_times_faster_than_the_encoders_is_fused_consistently(circle_drift_ekf):
     """Five gyro readings tile each encoder interval: their mean, with a fifth of one's variance, is
     one update per reading (a gyro NIS mean of 1, not 1/5 as with the single reading's R)."""
-    runs = [replay_run(circle_drift_ekf, seed, 20.0, gyro_per_tick=5) for seed in range(1, 31)]
+    runs = [replay_run(circle_drift_ekf, seed, 20.0, gyro_hz=50.0) for seed in range(1, 31)]
     metrics = ensemble_metrics(ensemble(runs))
     assert all(np.array_equal(r["gyro_applied"][1:], np.ones(len(r["t"]) - 1)) for r in runs)
     lo, hi = metrics["ensemble_gyro_nis_bounds"]
     assert lo <= metrics["ensemble_gyro_nis_mean"] <= hi
     assert 2.5 <= metrics["ensemble_pose_nees_mean"] <= 3.5
+
+
+def test_a_gyro_three_times_slower_than_the_encoders_is_fused_over_its_period(circle_drift_ekf):
+    """One gyro reading per three encoder readings: the filter's yaw_rate accumulates over the
+    gyro's 0.3 s, one update per gyro reading, and the pose stays consistent. The gyro NIS is low
+    (0.57): the white per-reading count noise, summed over three readings, is three times the
+    telescoped sum's (README, The EKF), so the filter is conservative there, not overconfident."""
+    runs = [replay_run(circle_drift_ekf, seed, 20.0, gyro_hz=10.0 / 3.0) for seed in range(1, 31)]
+    metrics = ensemble_metrics(ensemble(runs))
+    for run in runs:
+        applied = np.nan_to_num(run["gyro_applied"])
+        assert np.array_equal(np.flatnonzero(applied), np.arange(0, len(applied), 3)) and applied.max() == 1
+    assert 2.5 <= metrics["ensemble_pose_nees_mean"] <= 3.5 and metrics["ensemble_pose_nees_in_95"] >= 0.9
+    assert metrics["ensemble_gyro_nis_mean"] <= metrics["ensemble_gyro_nis_bounds"][1]
 
 
 def test_ensemble_bounds_are_the_chi_square_ones_for_n_runs(circle_drift_ekf):

@@ -231,34 +231,39 @@ def collect_poses(ekf, run, fixes, **kw) -> tuple[list, list, list]:
 
 
 @pytest.mark.parametrize("track", [False, True], ids=["scales", "scales+track"])
-def test_motion_jacobians_match_finite_differences(track):
+@pytest.mark.parametrize("window", [(), (0.3, False), (0.3, True)], ids=["reading", "new period", "carry"])
+def test_motion_jacobians_match_finite_differences(track, window):
+    """Also for a gyro 3 readings slow: yaw_rate over a 0.3 s period, begun now or carried on."""
     layout = StateLayout.build(gyro_bias=True, wheel_scale=True, track=track)
     x = np.array([[0.3], [-0.2], [2.9], [0.4], [0.01], [1.02], [0.97]] + ([[1.03]] if track else []))
     u = (0.043, 0.061, 0.1)
-    F, G, g = motion_jacobians(x, layout, *u, TRACK)
+
+    def f(x, d_left=u[0], d_right=u[1], track_width=TRACK):
+        return propagate(x, layout, d_left, d_right, u[2], track_width, *window)
+
+    F, G, g = motion_jacobians(x, layout, *u, TRACK, *window)
     h = 1e-7
     F_num = np.zeros_like(F)
     for i in range(layout.size):
         dx = np.zeros_like(x)
         dx[i] = h
-        F_num[:, i] = (
-            (propagate(x + dx, layout, *u, TRACK) - propagate(x - dx, layout, *u, TRACK)) / (2 * h)
-        )[:, 0]
+        F_num[:, i] = ((f(x + dx) - f(x - dx)) / (2 * h))[:, 0]
     G_num = np.zeros_like(G)
     for i in range(2):
-        du = np.array(u[:2])
-        du[i] += h
-        up = propagate(x, layout, *du, u[2], TRACK)
-        du[i] -= 2 * h
-        G_num[:, i] = ((up - propagate(x, layout, *du, u[2], TRACK)) / (2 * h))[:, 0]
+        up, down = list(u[:2]), list(u[:2])
+        up[i] += h
+        down[i] -= h
+        G_num[:, i] = ((f(x, *up) - f(x, *down)) / (2 * h))[:, 0]
     np.testing.assert_allclose(F, F_num, atol=1e-6)
     np.testing.assert_allclose(G, G_num, atol=1e-6)
     # g answers an error on the heading increment: a track width larger by a fraction e shrinks
     # dtheta by about e * dtheta.
     e = 1e-6
     dtheta = (x[6, 0] * u[1] - x[5, 0] * u[0]) / TRACK * (x[7, 0] if track else 1.0)
-    shift = (propagate(x, layout, *u, TRACK * (1 + e)) - propagate(x, layout, *u, TRACK)) / e
+    shift = (f(x, track_width=TRACK * (1 + e)) - f(x)) / e
     np.testing.assert_allclose(shift, -dtheta * g, atol=1e-5)
+    carried = f(x)[3, 0] - (x[3, 0] if window and window[1] else 0.0)
+    assert carried == pytest.approx(dtheta / (window[0] if window else u[2]))
 
 
 def test_dead_reckoning_is_the_ekf_mean_and_follows_a_circle():
@@ -678,14 +683,14 @@ path: {type: circle, radius: 1.0, period: 20}
 
 @pytest.mark.parametrize(
     ("encoder_hz", "gyro_hz", "refused"),
-    [(10, 10, False), (10, 40, False), ("null", 20, False)]
-    + [(10, 5, True), (10, 15, True), (20, "null", True)],
+    [(10, 10, False), (10, 40, False), ("null", 20, False), (10, 5, False), (20, "null", False)]
+    + [(10, 15, True), (15, 10, True), (20, 8, True)],
 )
 def test_a_gyro_that_does_not_tile_the_encoder_interval_is_refused_for_the_ekf(
     write_yaml, encoder_hz, gyro_hz, refused
 ):
-    """The EKF fuses the gyro per encoder reading: the gyro rate must be a whole multiple of the
-    encoders' (null: the control rate, 10 Hz). Odometry ignores the gyro, so it takes any rate."""
+    """The EKF fuses the gyro over whole encoder readings: one rate must be a whole multiple of the
+    other (null: the control rate, 10 Hz). Odometry ignores the gyro, so it takes any rate."""
     from runner.errors import ScenarioError
     from runner.scenario.schema import load_scenario
 
@@ -699,7 +704,23 @@ path: {{type: circle, radius: 1.0, period: 20}}
 """
     assert load_scenario(write_yaml(text.replace("ESTIMATOR", "odometry")))
     if refused:
-        with pytest.raises(ScenarioError, match=r"sensors\.gyro\.rate .* whole multiple"):
+        with pytest.raises(ScenarioError, match=r"sensors\.gyro\.rate .* must divide one into the other"):
             load_scenario(write_yaml(text.replace("ESTIMATOR", "ekf")))
     else:
         assert load_scenario(write_yaml(text.replace("ESTIMATOR", "ekf")))
+
+
+def test_with_a_slower_gyro_yaw_rate_is_the_mean_over_its_period():
+    """gyro_period 0.3 s over 0.1 s readings: yaw_rate restarts at each gyro sample time (0, 0.3,
+    0.6 s) and holds the heading change since then over 0.3 s, whatever each reading turned."""
+    noise = noise_of(Robot())
+    slow = EkfEstimator(EkfConfig(), noise, Pose(0.0, 0.0, 0.0), RADIUS, TRACK, gyro_period=0.3)
+    fast = EkfEstimator(EkfConfig(), noise, Pose(0.0, 0.0, 0.0), RADIUS, TRACK)
+    turns = [0.001, 0.004, -0.002, 0.003, 0.006]  # right minus left travel per reading, m
+    for k, turn in enumerate(turns, start=1):
+        for ekf in (slow, fast):
+            ekf.predict(k * TS, 0.03, 0.03 + turn)
+    yaw_rate = StateLayout.build(False, False).names.index("yaw_rate")
+    since_0_3 = sum(turns[3:]) / TRACK  # readings (0.3, 0.4] and (0.4, 0.5]
+    assert slow.state[yaw_rate] == pytest.approx(since_0_3 / 0.3, rel=1e-12)
+    assert fast.state[yaw_rate] == pytest.approx(turns[-1] / TRACK / TS, rel=1e-12)

@@ -96,6 +96,12 @@ class SensorsConfig(Strict):
     gyro: GyroConfig | None = None
     fix: FixConfig | None = None
 
+    def with_rates(self, control_rate: float) -> SensorsConfig:
+        """These settings with the encoders' and the gyro's default rate (None) written out, Hz."""
+        encoders = self.encoders.model_copy(update={"rate": self.encoders.rate or control_rate})
+        gyro = self.gyro and self.gyro.model_copy(update={"rate": self.gyro.rate or control_rate})
+        return self.model_copy(update={"encoders": encoders, "gyro": gyro})
+
 
 def draw_calibration(sensors: SensorsConfig, rng: np.random.Generator) -> SensorsConfig:
     """This run's sensors: scale_error, track_width_error and the gyro bias drawn about their

@@ -36,7 +36,8 @@ with theta, so the update corrects theta (and the scale factors) through their c
 reports the mean rate over its own sample period. Sampled with the encoders (the engine reads both
 at the same physics step) that is the same interval, and R is the gyro's white noise alone; a gyro k
 times faster tiles the interval with k readings, whose mean is that interval's mean rate exactly,
-with R / k (`update_gyro(..., samples=k)`).
+with R / k (`update_gyro(..., samples=k)`); over a gyro m times slower (`gyro_period`) yaw_rate
+accumulates across its m readings.
 
 Covariance. filterpy 2.0's `ExtendedKalmanFilter.update` (filterpy/kalman/EKF.py) computes the
 Joseph form P = (I - K H) P (I - K H)^T + K R K^T; every update here goes through it.
@@ -163,8 +164,8 @@ class _Reading:
 class _UnicycleEKF(ExtendedKalmanFilter):
     """filterpy's EKF with the unicycle motion model in predict_x (its own is linear: x = F x + B u).
 
-    `predict(u)` with u = (d_left, d_right, dt) then runs x = f(x, u), P = F P F^T + Q, with F and Q
-    set by the caller at the prior state.
+    `predict(u)` with u = (d_left, d_right, dt, window, carry) (see `models.propagate`) then runs
+    x = f(x, u), P = F P F^T + Q, with F and Q set by the caller at the prior state.
     """
 
     def __init__(self, layout: models.StateLayout, track_width: float):
@@ -172,8 +173,11 @@ class _UnicycleEKF(ExtendedKalmanFilter):
         self.layout = layout
         self.track_width = track_width
 
-    def predict_x(self, u: tuple[float, float, float] = 0) -> None:  # type: ignore[assignment]  # filterpy's default
-        self.x: np.ndarray = models.propagate(self.x, self.layout, *u, self.track_width)
+    def predict_x(self, u: tuple = 0) -> None:  # type: ignore[assignment]  # filterpy's default
+        d_left, d_right, dt, window, carry = u
+        self.x: np.ndarray = models.propagate(
+            self.x, self.layout, d_left, d_right, dt, self.track_width, window, carry
+        )
 
 
 class EkfEstimator:
@@ -182,6 +186,8 @@ class EkfEstimator:
     wheel_radius (m) is the nominal radius the readings were computed with (it turns the scale factors
     into effective radii); track_width (m) the one the odometry model assumes; t0 (s) the time of
     initial_pose. The robot starts at rest with unit scale factors and zero estimated bias.
+    gyro_period (s): the gyro's sample period when it spans several encoder readings (its samples at
+    whole multiples of it from t = 0, as the engine takes them); None: each reading is one period.
 
     Per control tick call `predict(t, ...)` first, then `update_gyro` for the gyro samples taken in
     (t_prev, t], then `update_fix` for the fixes delivered by t; a measurement ahead of the last
@@ -196,8 +202,10 @@ class EkfEstimator:
         wheel_radius: float,
         track_width: float,
         t0: float = 0.0,
+        gyro_period: float | None = None,
     ):
         self.config = config
+        self.gyro_period = gyro_period
         self.noise = resolve_noise(config, noise)
         self.layout = models.StateLayout.build(
             config.estimate_gyro_bias, config.estimate_wheel_scale, config.estimate_track_width
@@ -347,8 +355,8 @@ class EkfEstimator:
         """One predict through filterpy with F and Q linearised at the prior state."""
         kf, n = self._kf, self.noise
         dt = reading.t1 - reading.t0
-        u = (reading.d_left, reading.d_right, dt)
-        F, G, g = models.motion_jacobians(kf.x, self.layout, *u, kf.track_width)
+        u = (reading.d_left, reading.d_right, dt, *self._rate_window(reading))
+        F, G, g = models.motion_jacobians(kf.x, self.layout, *u[:3], kf.track_width, *u[3:])
         _, dtheta = models.body_increments(reading.d_left, reading.d_right, kf.track_width)
         # A track error not in the state is taken as white noise on each heading increment.
         track_var = 0.0 if self.layout.track is not None else (n.track_width_rel_std * dtheta) ** 2
@@ -361,6 +369,15 @@ class EkfEstimator:
         kf.predict(u)
         kf.x[models.THETA, 0] = wrap_angle(kf.x[models.THETA, 0])
 
+    def _rate_window(self, reading: _Reading) -> tuple[float | None, bool]:
+        """(window, carry) of `models.propagate` for a reading: the gyro period it belongs to (None:
+        the reading itself), and whether an earlier reading began that period (its start is not a
+        gyro sample time)."""
+        if self.gyro_period is None:
+            return None, False
+        phase = reading.t0 / self.gyro_period
+        return self.gyro_period, abs(phase - round(phase)) > 1e-6
+
     def _input_terms(self, reading: _Reading, F: np.ndarray, G: np.ndarray) -> list:
         """Per wheel i: the variance of its reading's own error (quantisation, tick noise, lost
         ticks: not the slip, which is on the ground's side), dP'/dd_i = dF_i P F^T + F P dF_i^T (the
@@ -368,6 +385,11 @@ class EkfEstimator:
         differences) and G's column i. Taken at the state and covariance before the predict."""
         kf, h = self._kf, 1e-6
         u = [reading.d_left, reading.d_right, reading.t1 - reading.t0]
+        window = self._rate_window(reading)
+
+        def jacobian(d: list[float]) -> np.ndarray:
+            return models.motion_jacobians(kf.x, self.layout, d[0], d[1], d[2], kf.track_width, *window)[0]
+
         slip = self.noise.wheel_slip_std
         own = [
             max(0.0, v - (slip * d) ** 2) for v, d in ((reading.var_left, u[0]), (reading.var_right, u[1]))
@@ -377,10 +399,7 @@ class EkfEstimator:
             up, down = list(u), list(u)
             up[i] += h
             down[i] -= h
-            dF = (
-                models.motion_jacobians(kf.x, self.layout, up[0], up[1], up[2], kf.track_width)[0]
-                - models.motion_jacobians(kf.x, self.layout, down[0], down[1], down[2], kf.track_width)[0]
-            ) / (2.0 * h)
+            dF = (jacobian(up) - jacobian(down)) / (2.0 * h)
             FPdF = F @ kf.P @ dF.T
             terms.append((var, FPdF.T + FPdF, G[:, [i]]))
         return terms

@@ -8,12 +8,16 @@ State vector, a column of shape (n, 1):
     x, y (m), theta (rad, wrapped to [-pi, pi)), yaw_rate (rad/s),
     [gyro_bias (rad/s)], [scale_left, scale_right (dimensionless)], [track_factor (dimensionless)]
 
-`yaw_rate` is the mean yaw rate over the last encoder reading, dtheta / dt. It carries no memory (each
-predict overwrites it from the new reading) but it is correlated with theta through the reading's
-noise, which is what lets a gyro reading correct the heading. A wheel's scale factor s relates the
-reading to the travel: true rim travel = s * reported travel (reported with the nominal radius). The
-track factor c relates the odometry's track width b to the true one: true heading increment =
-c * (rim travel right - left) / b, i.e. the filter moves on an effective track b / c (eqs 2-3).
+`yaw_rate` is the mean yaw rate over the gyro's sample period so far: the heading change since the
+period began over its length. With a gyro at least as fast as the encoders the period is one encoder
+reading (dtheta / dt, no memory: each predict overwrites it); with a gyro m times slower it spans m
+readings, and each reading after the first adds its dtheta / period ("carry"). It is correlated with
+theta through the readings' noise, which is what lets a gyro reading correct the heading.
+
+A wheel's scale factor s relates the reading to the travel: true rim travel = s * reported travel
+(reported with the nominal radius). The track factor c relates the odometry's track width b to the
+true one: true heading increment = c * (rim travel right - left) / b, i.e. the filter moves on an
+effective track b / c (eqs 2-3).
 """
 
 from __future__ import annotations
@@ -91,25 +95,44 @@ def effective_track(x: np.ndarray, layout: StateLayout, track_width: float) -> f
 
 
 def propagate(
-    x: np.ndarray, layout: StateLayout, d_left: float, d_right: float, dt: float, track_width: float
+    x: np.ndarray,
+    layout: StateLayout,
+    d_left: float,
+    d_right: float,
+    dt: float,
+    track_width: float,
+    window: float | None = None,
+    carry: bool = False,
 ) -> np.ndarray:
-    """The motion model f: the state (n, 1) after one reading (d_left, d_right in m) lasting dt s."""
+    """The motion model f: the state (n, 1) after one reading (d_left, d_right in m) lasting dt s.
+
+    yaw_rate becomes dtheta / window (window: the gyro period, s; None: dt), plus its old value if
+    the reading `carry`s on a period an earlier reading began.
+    """
     s_left, s_right = _scales(x, layout)
     track_width = effective_track(x, layout, track_width)
     ds, dtheta = body_increments(s_left * d_left, s_right * d_right, track_width)
     out = x.copy()
     out[X, 0], out[Y, 0], out[THETA, 0] = midpoint_step(x[X, 0], x[Y, 0], x[THETA, 0], ds, dtheta)
-    out[YAW_RATE, 0] = dtheta / dt
+    out[YAW_RATE, 0] = (x[YAW_RATE, 0] if carry else 0.0) + dtheta / (dt if window is None else window)
     return out
 
 
 def motion_jacobians(
-    x: np.ndarray, layout: StateLayout, d_left: float, d_right: float, dt: float, track_width: float
+    x: np.ndarray,
+    layout: StateLayout,
+    d_left: float,
+    d_right: float,
+    dt: float,
+    track_width: float,
+    window: float | None = None,
+    carry: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Jacobians of `propagate` at x: F (n, n) w.r.t. the state, G (n, 2) w.r.t. the readings
-    (d_left, d_right), and g (n, 1) w.r.t. an error added to the heading increment dtheta (which is
-    how a wrong track width shows: dtheta is off by a fraction of itself).
+    """Jacobians of `propagate` (same arguments) at x: F (n, n) w.r.t. the state, G (n, 2) w.r.t. the
+    readings (d_left, d_right), and g (n, 1) w.r.t. an error added to the heading increment dtheta
+    (which is how a wrong track width shows: dtheta is off by a fraction of itself).
     """
+    period = dt if window is None else window
     s_left, s_right = _scales(x, layout)
     track_width = effective_track(x, layout, track_width)
     ds, dtheta = body_increments(s_left * d_left, s_right * d_right, track_width)
@@ -122,21 +145,21 @@ def motion_jacobians(
             [0.5 * c + a * s, 0.5 * c - a * s],
             [0.5 * s - a * c, 0.5 * s + a * c],
             [-1.0 / track_width, 1.0 / track_width],
-            [-1.0 / (track_width * dt), 1.0 / (track_width * dt)],
+            [-1.0 / (track_width * period), 1.0 / (track_width * period)],
         ]
     )
     n = layout.size
     F = np.eye(n)
     F[X, THETA] = -ds * s
     F[Y, THETA] = ds * c
-    F[YAW_RATE, YAW_RATE] = 0.0
+    F[YAW_RATE, YAW_RATE] = 1.0 if carry else 0.0
     if layout.scale is not None:
         F[:4, layout.scale[0]] = travel[:, 0] * d_left
         F[:4, layout.scale[1]] = travel[:, 1] * d_right
     G = np.zeros((n, 2))
     G[:4] = travel * (s_left, s_right)
     g = np.zeros((n, 1))
-    g[:4, 0] = (-0.5 * ds * s, 0.5 * ds * c, 1.0, 1.0 / dt)
+    g[:4, 0] = (-0.5 * ds * s, 0.5 * ds * c, 1.0, 1.0 / period)
     if layout.track is not None:  # dtheta = c * raw: d dtheta / dc = dtheta / c
         F[:, layout.track] += g[:, 0] * dtheta / float(x[layout.track, 0])
     return F, G, g

@@ -134,7 +134,10 @@ class EkfFusion:
     last encoder reading waits for the next tick. A gyro faster than the encoders (its rate a whole
     multiple of theirs, see RobotSpec) tiles each encoder interval with several readings: they are
     averaged into one update at the interval's end, the mean rate over that interval, which is what
-    the filter's yaw_rate state is. `last_updates` holds this tick's UpdateResults.
+    the filter's yaw_rate state is. A gyro m times slower spans m readings: the filter's yaw_rate
+    then accumulates over its period (`EkfEstimator`'s gyro_period). `sensors` must have their
+    rates written out (`SensorsConfig.with_rates`) for that; with a rate left None the gyro is taken
+    to be as fast as the encoders. `last_updates` holds this tick's UpdateResults.
     """
 
     @classmethod
@@ -161,9 +164,13 @@ class EkfFusion:
         if config.history_duration is None:
             latency = sensors.fix.latency if sensors.fix else 0.0
             config = config.model_copy(update={"history_duration": latency + HISTORY_MARGIN})
+        gyro_hz = sensors.gyro.rate if sensors.gyro is not None else None
+        encoder_hz = sensors.encoders.rate
+        slower = gyro_hz is not None and encoder_hz is not None and gyro_hz < encoder_hz
         self.ekf = EkfEstimator(
-            config, ekf_noise(geometry, sensors), initial, geometry.wheel_radius, track_width
-        )
+            config, ekf_noise(geometry, sensors), initial, geometry.wheel_radius, track_width,
+            gyro_period=1.0 / gyro_hz if gyro_hz is not None and slower else None,
+        )  # fmt: skip
         self.metres_per_tick = 2.0 * math.pi * geometry.wheel_radius / sensors.encoders.ticks_per_rev
         self.last_counts: tuple[int, int] | None = None
         self.waiting: list = []

@@ -148,18 +148,18 @@ class RobotSpec(Strict):
 
     @model_validator(mode="after")
     def _gyro_tiles_the_encoder_interval(self) -> RobotSpec:
-        """The EKF's yaw_rate is an encoder reading's mean rate: a gyro must give it whole, each reading
-        over that interval or k readings tiling it (see `runner.estimation.estimators.EkfFusion`)."""
+        """The EKF's yaw_rate is the mean rate over whole encoder readings: a gyro period must be k
+        readings' worth, or a reading k gyro periods' (see `runner.estimation.estimators.EkfFusion`)."""
         gyro, encoders = self.sensors.gyro, self.sensors.encoders
         if getattr(self.estimator, "type", None) != "ekf" or gyro is None:
             return self
         control_hz = 1.0 / self.controller.Ts
         gyro_hz, encoder_hz = (control_hz if r is None else r for r in (gyro.rate, encoders.rate))
-        ratio = gyro_hz / encoder_hz
-        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+        ratio = max(gyro_hz, encoder_hz) / min(gyro_hz, encoder_hz)
+        if abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise ValueError(
-                f"sensors.gyro.rate ({gyro_hz:g} Hz) must be the encoder rate ({encoder_hz:g} Hz) or a whole "
-                "multiple of it for the EKF, which fuses the gyro per encoder reading"
+                f"sensors.gyro.rate ({gyro_hz:g} Hz) and the encoder rate ({encoder_hz:g} Hz) must divide "
+                "one into the other for the EKF, which fuses the gyro over whole encoder readings"
             )
         return self
 

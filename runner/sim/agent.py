@@ -50,7 +50,8 @@ class Agent:
         # This run's calibration errors, drawn about the settings (the estimator knows only those).
         sensors = draw_calibration(spec.sensors, stream(scenario.seed, spec.name, "calibration"))
         initial = Pose(start.x, start.y, start.theta)
-        self.estimator = build_estimator(spec.estimator, initial, body.geometry, spec.sensors, sensors)
+        settings = spec.sensors.with_rates(1.0 / spec.controller.Ts)
+        self.estimator = build_estimator(spec.estimator, initial, body.geometry, settings, sensors)
         # Odometry alone on the same readings, recorded beside the estimate for comparison.
         self.odometry = build_estimator(OdometryConfig(), initial, body.geometry, spec.sensors, sensors)
         self.actuator = Actuator(body, stream(scenario.seed, spec.name, "link"), 1.0 / hz)
