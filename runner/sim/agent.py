@@ -111,8 +111,9 @@ class Agent:
         truth = Pose(x, y, yaw_of(quat))
         schedule.on_tick(self, step, t, x, y)
         readings, self.pending = self.pending, []
-        believed = self.estimator.update(Measurements(t, truth, readings))
-        odometry = self.odometry.update(Measurements(t, truth, readings))
+        measurements = Measurements(t, truth, readings)
+        believed = self.estimator.update(measurements)
+        odometry = self.odometry.update(measurements)
         ref = self.spec.path.reference(t, self.spec.speed_profile)
         out = self.controller.step(ref, believed)
         left, right = wheel_speeds(out.v, out.w, self.body.geometry)
