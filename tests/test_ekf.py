@@ -19,6 +19,7 @@ from runner.core.geometry import Pose, wrap_angle
 from runner.estimation.ekf import EkfEstimator, EstimatorError
 from runner.estimation.ekf_config import EkfConfig, EkfNoise, encoder_quantisation_std, resolve_noise
 from runner.estimation.ekf_models import (
+    RateWindow,
     StateLayout,
     average_chi2_bounds,
     dead_reckoning_step,
@@ -231,7 +232,9 @@ def collect_poses(ekf, run, fixes, **kw) -> tuple[list, list, list]:
 
 
 @pytest.mark.parametrize("track", [False, True], ids=["scales", "scales+track"])
-@pytest.mark.parametrize("window", [(), (0.3, False), (0.3, True)], ids=["reading", "new period", "carry"])
+@pytest.mark.parametrize(
+    "window", [None, RateWindow(0.3, False), RateWindow(0.3, True)], ids=["reading", "new period", "carry"]
+)
 def test_motion_jacobians_match_finite_differences(track, window):
     """Also for a gyro 3 readings slow: yaw_rate over a 0.3 s period, begun now or carried on."""
     layout = StateLayout.build(gyro_bias=True, wheel_scale=True, track=track)
@@ -239,9 +242,9 @@ def test_motion_jacobians_match_finite_differences(track, window):
     u = (0.043, 0.061, 0.1)
 
     def f(x, d_left=u[0], d_right=u[1], track_width=TRACK):
-        return propagate(x, layout, d_left, d_right, u[2], track_width, *window)
+        return propagate(x, layout, d_left, d_right, u[2], track_width, window)
 
-    F, G, g = motion_jacobians(x, layout, *u, TRACK, *window)
+    F, G, g = motion_jacobians(x, layout, *u, TRACK, window)
     h = 1e-7
     F_num = np.zeros_like(F)
     for i in range(layout.size):
@@ -262,8 +265,8 @@ def test_motion_jacobians_match_finite_differences(track, window):
     dtheta = (x[6, 0] * u[1] - x[5, 0] * u[0]) / TRACK * (x[7, 0] if track else 1.0)
     shift = (f(x, track_width=TRACK * (1 + e)) - f(x)) / e
     np.testing.assert_allclose(shift, -dtheta * g, atol=1e-5)
-    carried = f(x)[3, 0] - (x[3, 0] if window and window[1] else 0.0)
-    assert carried == pytest.approx(dtheta / (window[0] if window else u[2]))
+    carried = f(x)[3, 0] - (x[3, 0] if window and window.carry else 0.0)
+    assert carried == pytest.approx(dtheta / (window.period if window else u[2]))
 
 
 def test_dead_reckoning_is_the_ekf_mean_and_follows_a_circle():

@@ -164,7 +164,7 @@ class _Reading:
 class _UnicycleEKF(ExtendedKalmanFilter):
     """filterpy's EKF with the unicycle motion model in predict_x (its own is linear: x = F x + B u).
 
-    `predict(u)` with u = (d_left, d_right, dt, window, carry) (see `models.propagate`) then runs
+    `predict(u)` with u = (d_left, d_right, dt, rate window) (see `models.propagate`) then runs
     x = f(x, u), P = F P F^T + Q, with F and Q set by the caller at the prior state.
     """
 
@@ -174,9 +174,9 @@ class _UnicycleEKF(ExtendedKalmanFilter):
         self.track_width = track_width
 
     def predict_x(self, u: tuple = 0) -> None:  # type: ignore[assignment]  # filterpy's default
-        d_left, d_right, dt, window, carry = u
+        d_left, d_right, dt, rate = u
         self.x: np.ndarray = models.propagate(
-            self.x, self.layout, d_left, d_right, dt, self.track_width, window, carry
+            self.x, self.layout, d_left, d_right, dt, self.track_width, rate
         )
 
 
@@ -355,8 +355,9 @@ class EkfEstimator:
         """One predict through filterpy with F and Q linearised at the prior state."""
         kf, n = self._kf, self.noise
         dt = reading.t1 - reading.t0
-        u = (reading.d_left, reading.d_right, dt, *self._rate_window(reading))
-        F, G, g = models.motion_jacobians(kf.x, self.layout, *u[:3], kf.track_width, *u[3:])
+        rate = self._rate_window(reading)
+        u = (reading.d_left, reading.d_right, dt, rate)
+        F, G, g = models.motion_jacobians(kf.x, self.layout, *u[:3], kf.track_width, rate)
         _, dtheta = models.body_increments(reading.d_left, reading.d_right, kf.track_width)
         # A track error not in the state is taken as white noise on each heading increment.
         track_var = 0.0 if self.layout.track is not None else (n.track_width_rel_std * dtheta) ** 2
@@ -369,14 +370,13 @@ class EkfEstimator:
         kf.predict(u)
         kf.x[models.THETA, 0] = wrap_angle(kf.x[models.THETA, 0])
 
-    def _rate_window(self, reading: _Reading) -> tuple[float | None, bool]:
-        """(window, carry) of `models.propagate` for a reading: the gyro period it belongs to (None:
-        the reading itself), and whether an earlier reading began that period (its start is not a
-        gyro sample time)."""
+    def _rate_window(self, reading: _Reading) -> models.RateWindow | None:
+        """The gyro period a reading belongs to (None: the reading alone), carried on unless the
+        reading starts at a gyro sample time."""
         if self.gyro_period is None:
-            return None, False
+            return None
         phase = reading.t0 / self.gyro_period
-        return self.gyro_period, abs(phase - round(phase)) > 1e-6
+        return models.RateWindow(self.gyro_period, abs(phase - round(phase)) > 1e-6)
 
     def _input_terms(self, reading: _Reading, F: np.ndarray, G: np.ndarray) -> list:
         """Per wheel i: the variance of its reading's own error (quantisation, tick noise, lost
@@ -385,10 +385,10 @@ class EkfEstimator:
         differences) and G's column i. Taken at the state and covariance before the predict."""
         kf, h = self._kf, 1e-6
         u = [reading.d_left, reading.d_right, reading.t1 - reading.t0]
-        window = self._rate_window(reading)
+        rate = self._rate_window(reading)
 
         def jacobian(d: list[float]) -> np.ndarray:
-            return models.motion_jacobians(kf.x, self.layout, d[0], d[1], d[2], kf.track_width, *window)[0]
+            return models.motion_jacobians(kf.x, self.layout, d[0], d[1], d[2], kf.track_width, rate)[0]
 
         slip = self.noise.wheel_slip_std
         own = [

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -58,6 +58,14 @@ class StateLayout:
             track_row = len(names)
             names.append("track_factor")
         return cls(len(names), bias, scale, tuple(names), track_row)
+
+
+class RateWindow(NamedTuple):
+    """What yaw_rate averages over when the gyro spans several readings: its period (s), and whether
+    this reading carries on a period an earlier reading began (else it begins one)."""
+
+    period: float
+    carry: bool
 
 
 def body_increments(d_left: float, d_right: float, track_width: float) -> tuple[float, float]:
@@ -101,20 +109,20 @@ def propagate(
     d_right: float,
     dt: float,
     track_width: float,
-    window: float | None = None,
-    carry: bool = False,
+    rate: RateWindow | None = None,
 ) -> np.ndarray:
     """The motion model f: the state (n, 1) after one reading (d_left, d_right in m) lasting dt s.
 
-    yaw_rate becomes dtheta / window (window: the gyro period, s; None: dt), plus its old value if
-    the reading `carry`s on a period an earlier reading began.
+    yaw_rate becomes dtheta / rate.period (None: this reading alone, dtheta / dt), plus its old value
+    if the reading carries on the period.
     """
+    period, carry = (dt, False) if rate is None else rate
     s_left, s_right = _scales(x, layout)
     track_width = effective_track(x, layout, track_width)
     ds, dtheta = body_increments(s_left * d_left, s_right * d_right, track_width)
     out = x.copy()
     out[X, 0], out[Y, 0], out[THETA, 0] = midpoint_step(x[X, 0], x[Y, 0], x[THETA, 0], ds, dtheta)
-    out[YAW_RATE, 0] = (x[YAW_RATE, 0] if carry else 0.0) + dtheta / (dt if window is None else window)
+    out[YAW_RATE, 0] = (x[YAW_RATE, 0] if carry else 0.0) + dtheta / period
     return out
 
 
@@ -125,14 +133,13 @@ def motion_jacobians(
     d_right: float,
     dt: float,
     track_width: float,
-    window: float | None = None,
-    carry: bool = False,
+    rate: RateWindow | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Jacobians of `propagate` (same arguments) at x: F (n, n) w.r.t. the state, G (n, 2) w.r.t. the
     readings (d_left, d_right), and g (n, 1) w.r.t. an error added to the heading increment dtheta
     (which is how a wrong track width shows: dtheta is off by a fraction of itself).
     """
-    period = dt if window is None else window
+    period, carry = (dt, False) if rate is None else rate
     s_left, s_right = _scales(x, layout)
     track_width = effective_track(x, layout, track_width)
     ds, dtheta = body_increments(s_left * d_left, s_right * d_right, track_width)
