@@ -450,20 +450,17 @@ class EkfEstimator:
         A = m.H @ kf.P @ m.H.T
         nis = float(y[:, 0] @ np.linalg.solve(A + m.R, y[:, 0]))
         reset = self.config.gate_reset_after
-        outlier = m.gated and self._gate and nis > self._gate[len(y)]
-        if outlier and (reset is None or self._outliers_in_a_row < reset):
-            self._outliers_in_a_row += 1
-            if self.config.gate_action == "reject":
-                return "rejected", nis, y, m
-            m = dataclasses.replace(m, R=m.R * models.deweighting_factor(y, A, m.R, self._gate[len(y)]))
-            self._apply(m, reading)
-            return "deweighted", nis, y, m
-        if outlier:
+        gate = self._gate.get(len(y)) if m.gated else None  # None: ungated, or no gate configured
+        if gate is not None and nis > gate:
+            if reset is None or self._outliers_in_a_row < reset:
+                self._outliers_in_a_row += 1
+                if self.config.gate_action == "reject":
+                    return "rejected", nis, y, m
+                m = dataclasses.replace(m, R=m.R * models.deweighting_factor(y, A, m.R, gate))
+                self._apply(m, reading)
+                return "deweighted", nis, y, m
             inflate = 2.0
-            while (
-                inflate < 2.0**60
-                and y[:, 0] @ np.linalg.solve(inflate * A + m.R, y[:, 0]) > self._gate[len(y)]
-            ):
+            while inflate < 2.0**60 and y[:, 0] @ np.linalg.solve(inflate * A + m.R, y[:, 0]) > gate:
                 inflate *= 2.0
             m = dataclasses.replace(m, inflate=inflate)
         if m.gated:
