@@ -362,3 +362,12 @@ def test_the_baseline_a_row_shows_is_its_file_seeds_and_comparisons(tmp_path):
     assert rms == {"robot": "robot", "metric": "rms_position_error", "statistic": "median", "baseline": 0.05,
                    "now": 0.5, "allowed": "<= 0.0545", "passed": False, "absent": False}  # fmt: skip
     assert row["robots_in_scenario"] == 1
+
+
+def test_a_baseline_file_records_its_variant_s_name_beside_the_scenario_metrics(tmp_path):
+    path = tmp_path / "circle__mu=0.1.json"
+    summary = summarise([metrics()])
+    write_baseline(path, "circle__mu=0.1", [0], summary)
+    content = json.loads(path.read_text())
+    assert content["name"] == "circle__mu=0.1"
+    assert content["scenario"] == summary["scenario"]

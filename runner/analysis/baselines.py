@@ -50,13 +50,14 @@ def _stats(values: list) -> dict | None:
 
 
 def write_baseline(path: Path, name: str, seeds: list[int], summary: dict) -> None:
-    """Write baselines/<name>.json (atomically): the summary over `seeds`."""
+    """Write baselines/<name>.json (atomically): the summary over `seeds`, and the variant's `name`
+    (the summary's own "scenario" key holds the scenario-level metrics)."""
     content = {
+        **summary,
         "version": BASELINE_VERSION,
-        "scenario": name,
+        "name": name,
         "seeds": len(seeds),
         "seed_list": seeds,
-        **summary,
     }
     path.parent.mkdir(parents=True, exist_ok=True)
 
