@@ -3,7 +3,7 @@
 # path. `ekf` fuses the same kind of encoders with a biased gyro and 1 Hz position fixes that arrive
 # 0.2 s late (and sometimes not at all): it stays on its path. Each robot's calibration errors are
 # drawn per seed from the spreads below (the `*_std`), which is all the EKF knows of them: run it
-# with `--seeds 30` to get the Monte Carlo consistency report of the EKF (README, "The EKF").
+# with `--seeds 30` to get the Monte Carlo consistency report of the EKF (docs/explanation/ekf.md, "Monte Carlo consistency").
 name: circle_drift
 seed: 7
 duration: 60
