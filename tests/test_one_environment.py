@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-#: An editable install of the project with extras: `-e '.[dev,ray]'`.
+#: An editable install of the project with extras: `-e '.[dev,ray,docs]'`.
 EDITABLE = re.compile(r"""pip install [^\n]*-e '\.\[([a-z,]+)\]'""")
 
 

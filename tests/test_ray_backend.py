@@ -17,7 +17,8 @@ from runner.scenario.load import load_scenario
 
 needs_ray = pytest.mark.skipif(
     importlib.util.find_spec("ray") is None,
-    reason="Ray is not installed: it is an optional extra (pip install -c constraints.txt -e '.[dev,ray]')",
+    reason="Ray is not installed: it is an optional extra; README's install has it"
+    " (pip install -c constraints.txt -e '.[dev,ray,docs]')",
 )
 
 SCENARIO = """
