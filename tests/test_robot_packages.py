@@ -314,3 +314,24 @@ def test_pybullet_says_nothing_while_a_robot_loads_unless_verbose(tmp_path, pack
         world.add_robot(model, Pose(0.0, 0.0, 0.0))
     said = capfd.readouterr()
     assert "body.stl" in said.out + said.err
+
+
+def test_xacro_expansions_in_threads_each_resolve_their_own_packages(tmp_path, package):
+    """xacro keeps its state in module globals, and `$(find)` is patched in per expansion: threads that
+    expand at once must not see each other's package maps."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    others = [make_package(tmp_path / f"other{i}") for i in range(8)]
+    urdf = package / "urdf" / "my_bot.urdf.xacro"
+
+    def package_of_meshes(i: int) -> set[Path]:
+        copy = tmp_path / f"copy{i}" / "my_bot.urdf.xacro"  # a file of its own: no cached model
+        copy.parent.mkdir()
+        copy.write_text(urdf.read_text())
+        model = robot_model(str(copy), WHEELS, xacro_args={"prefix": "bot_"}, motors=MOTORS,
+                            packages={PACKAGE: str(others[i % 8])})  # fmt: skip
+        return {a.parent.parent for a in model.assets}
+
+    with ThreadPoolExecutor(8) as pool:
+        found = list(pool.map(package_of_meshes, range(48)))
+    assert found == [{others[i % 8]} for i in range(48)]

@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 from runner.analysis.baselines import Baseline, Comparison, compare, summarise
 from runner.analysis.criteria import evaluate, worst_recorded
 
-#: Every status a row can have, most severe first, with what it means (docs/reference/ci.md prints this one; a test keeps them in step).
+#: Every status a row can have, most severe first, with what it means (docs/reference/ci.md prints
+#: this one; a test keeps them in step).
 STATUSES = {
     "not run": "the batch was stopped before every seed of the variant finished",
     "error": "a run crashed, its worker died (killed by a signal or the out-of-memory killer, or its"

@@ -124,7 +124,8 @@ def robot_warnings(scenario) -> list[tuple[tuple, str]]:
     """What the robot check noticed in each robot's model and took care of (a wheel axis negated,
     links without <inertial>: models load as ROS tools read them, not as PyBullet alone would), and
     wheels that collide as cylinders: PyBullet rolls them long in turns, so the URDF's radius and
-    track are not the robot's effective ones (docs/explanation/robot-model.md). Warnings: the robot still runs."""
+    track are not the robot's effective ones (docs/explanation/robot-model.md). Warnings: the robot
+    still runs."""
     out = []
     for i, robot in enumerate(scenario.robots):
         try:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import threading
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -43,6 +44,11 @@ def is_xacro(path: Path, text: str) -> bool:
     return path.suffix == ".xacro" or bool(_DECLARES_XACRO.search(text[:65536]))
 
 
+#: xacro keeps its state in module globals (the file stack, the macros, the `$(find)` we patch in):
+#: one expansion at a time per process, whichever thread asks.
+_XACRO_GLOBALS = threading.Lock()
+
+
 def expand_xacro(path: Path, args: dict[str, str], find) -> str:
     """The URDF that xacro makes of `path` with `args` (xacro:arg values); `find(name)` answers
     `$(find name)`. A ValueError "FILE:LINE: message" for any xacro error."""
@@ -56,17 +62,18 @@ def expand_xacro(path: Path, args: dict[str, str], find) -> str:
                 raise xacro.XacroException(f"{filename}: {problem}")
         return original_parse(inp, filename)
 
-    original_parse = xacro.parse
-    saved = (substitution_args._eval_find, substitution_args._eval_dict["find"])
-    try:
-        xacro.parse = parse
-        substitution_args._eval_find = substitution_args._eval_dict["find"] = find
-        document = xacro.process_file(str(path), mappings={k: str(v) for k, v in args.items()})
-    except Exception as exc:  # xacro raises many kinds (XacroException, ExpatError, NameError, ...)
-        raise ValueError(_xacro_error(path, exc, list(xacro.filestack or [str(path)]))) from None
-    finally:
-        xacro.parse = original_parse
-        substitution_args._eval_find, substitution_args._eval_dict["find"] = saved
+    with _XACRO_GLOBALS:
+        original_parse = xacro.parse
+        saved = (substitution_args._eval_find, substitution_args._eval_dict["find"])
+        try:
+            xacro.parse = parse
+            substitution_args._eval_find = substitution_args._eval_dict["find"] = find
+            document = xacro.process_file(str(path), mappings={k: str(v) for k, v in args.items()})
+        except Exception as exc:  # xacro raises many kinds (XacroException, ExpatError, NameError, ...)
+            raise ValueError(_xacro_error(path, exc, list(xacro.filestack or [str(path)]))) from None
+        finally:
+            xacro.parse = original_parse
+            substitution_args._eval_find, substitution_args._eval_dict["find"] = saved
     root = document.documentElement
     if root.hasAttribute("xmlns:xacro"):
         root.removeAttribute("xmlns:xacro")

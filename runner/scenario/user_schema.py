@@ -62,7 +62,10 @@ def user_schema() -> dict:
     return {
         "$schema": DRAFT,
         "title": "runner scenario file",
-        "description": "A scenario for runner: one robot (the short form) or `robots:`; keys in docs/reference/scenario-keys.md.",
+        "description": (
+            "A scenario for runner: one robot (the short form) or `robots:`; "
+            "keys in docs/reference/scenario-keys.md."
+        ),
         **top,
         "$defs": {**defs, **partial_defs},
     }
