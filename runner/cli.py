@@ -127,9 +127,25 @@ def _parser() -> argparse.ArgumentParser:
     calibrate = commands.add_parser(
         "calibrate", help="drive UMBmark's squares in PyBullet: the effective wheel radii and track"
     )
-    calibrate.add_argument("urdf", metavar="ROBOT.urdf")
+    calibrate.add_argument(
+        "robot", metavar="ROBOT.urdf|SCENARIO.yaml",
+        help="a URDF or xacro file, or a scenario: its robot, with its joints, xacro_args, packages, motors",
+    )  # fmt: skip
+    calibrate.add_argument("--robot", dest="robot_name", metavar="NAME", help="the scenario's robot to drive")
     calibrate.add_argument("--left-wheel-joint", default="left_wheel_joint", metavar="J")
     calibrate.add_argument("--right-wheel-joint", default="right_wheel_joint", metavar="J")
+    calibrate.add_argument(
+        "--max-wheel-speed",
+        type=_positive_float,
+        metavar="RAD_S",
+        help="wheel speed limit where the URDF gives none (a scenario's motors.max_speed)",
+    )
+    calibrate.add_argument(
+        "--max-wheel-torque",
+        type=_positive_float,
+        metavar="N_M",
+        help="wheel torque limit where the URDF gives none (a scenario's motors.max_torque)",
+    )
     calibrate.add_argument("--side", type=_positive_float, default=4.0, help="square side, m (default: 4)")
     calibrate.add_argument("--runs", type=_positive, default=5, help="runs each way (default: 5)")
     calibrate.add_argument("--json", type=Path, help="write the figures as JSON")
@@ -553,26 +569,23 @@ def _export(args) -> int:
 
 
 def _calibrate(args) -> int:
-    """`runner calibrate URDF`: UMBmark's squares in PyBullet, the table on stdout, figures in --json."""
+    """`runner calibrate ROBOT`: UMBmark's squares in PyBullet, the table on stdout, figures in --json."""
     import time
 
-    from runner.scenario.urdf_check import RobotProblem, robot_model
-
     try:
-        robot_model(args.urdf, (args.left_wheel_joint, args.right_wheel_joint))
-    except RobotProblem as exc:
-        for _, problem in exc.problems:
-            print(f"{args.urdf}: {problem}", file=sys.stderr)
+        model = _calibrated_model(args)
+    except RunnerError as exc:
+        print(exc, file=sys.stderr)
         return EXIT_INVALID
     from runner.sim.calibrate import calibrate, figures, table
 
     started = time.perf_counter()
     try:
-        result = calibrate(args.urdf, args.left_wheel_joint, args.right_wheel_joint, args.side, args.runs)
+        result = calibrate(model, args.side, args.runs)
     except RunnerError as exc:
         print(exc, file=sys.stderr)
         return EXIT_INVALID
-    print(f"{args.urdf}: UMBmark, {args.side:g} m square, {args.runs} run(s) each way "
+    print(f"{model.source}: UMBmark, {args.side:g} m square, {args.runs} run(s) each way "
           f"({time.perf_counter() - started:.1f} s)")  # fmt: skip
     print(table(result))
     if args.json:
@@ -580,6 +593,31 @@ def _calibrate(args) -> int:
 
         write_report(args.json, json.dumps(figures(result), indent=2) + "\n")
     return EXIT_OK
+
+
+def _calibrated_model(args):
+    """The checked model `runner calibrate` drives: a scenario's robot as its run would load it, or a
+    URDF with the joints and motor limits given; a RunnerError with one line per problem."""
+    from runner.scenario.urdf_check import RobotProblem, robot_model, spec_model
+
+    source = args.robot
+    try:
+        if Path(source).suffix not in (".yaml", ".yml"):
+            limits = {"max_speed": args.max_wheel_speed, "max_torque": args.max_wheel_torque}
+            joints = (args.left_wheel_joint, args.right_wheel_joint)
+            return robot_model(source, joints, motors={k: v for k, v in limits.items() if v is not None})
+        from runner.scenario.load import load_scenarios
+
+        scenario = load_scenarios(Path(source))[0]  # a matrix: its first variant's robots
+        robots = {robot.name: robot for robot in scenario.robots}
+        name = args.robot_name or (next(iter(robots)) if len(robots) == 1 else None)
+        if name not in robots:
+            asked = f"no robot named {name!r}" if name else "several robots: choose one with --robot"
+            raise ScenarioError([f"{source}: {asked} (robots: {', '.join(robots)})"])
+        source = robots[name].urdf
+        return spec_model(robots[name], scenario.packages)
+    except RobotProblem as exc:
+        raise ScenarioError([f"{source}: {problem}" for _, problem in exc.problems]) from None
 
 
 def _job_line(result) -> str:

@@ -12,6 +12,7 @@ import pytest
 from runner.assets import BUNDLED_URDF
 from runner.cli import main
 from runner.core import calibration
+from runner.scenario.urdf_check import robot_model
 
 CYLINDER_URDF = Path(__file__).parent / "data" / "diffbot_cylinder_wheels.urdf"
 RADIUS, TRACK = 0.05, 0.28
@@ -133,7 +134,7 @@ def test_odometry_and_segment_motion_on_hand_drawn_moves():
 def test_bundled_robot_with_sphere_wheels_calibrates_to_its_urdf():
     from runner.sim.calibrate import calibrate
 
-    result = calibrate(BUNDLED_URDF, *JOINTS, side=0.5, runs=1)
+    result = calibrate(robot_model(str(BUNDLED_URDF), JOINTS), side=0.5, runs=1)
     for radii, track in (
         (result.umbmark.radii, result.umbmark.track),
         (result.effective.radii, result.effective.track),
@@ -145,7 +146,7 @@ def test_bundled_robot_with_sphere_wheels_calibrates_to_its_urdf():
 def test_cylinder_wheels_roll_long_in_turns_and_exactly_on_the_legs():
     from runner.sim.calibrate import calibrate, turn_radius
 
-    result = calibrate(CYLINDER_URDF, *JOINTS, side=0.5, runs=1)
+    result = calibrate(robot_model(str(CYLINDER_URDF), JOINTS), side=0.5, runs=1)
     assert result.effective.radii == pytest.approx((RADIUS, RADIUS), rel=2e-4)
     assert turn_radius(result) > RADIUS * 1.002
     assert result.effective.track < TRACK / 1.002
@@ -161,6 +162,38 @@ def test_cli_prints_the_table_and_writes_the_same_json_every_time(tmp_path, caps
     figures = json.loads(outputs[0].read_text())
     assert figures["least_squares"]["radii_m"] == pytest.approx([RADIUS, RADIUS], rel=1e-3)
     assert [run["direction"] for run in figures["runs"]] == ["cw", "ccw"]
+
+
+def test_a_scenario_s_robot_calibrates_as_its_run_loads_it_and_a_bare_urdf_takes_motor_limits(
+    tmp_path, write_yaml, capsys
+):
+    """A URDF without <limit> (as many ROS packages ship) drives with the limits a scenario's
+    `motors:` or the command line give; a scenario of several robots needs --robot."""
+    bare = tmp_path / "bare.urdf"
+    bare.write_text(
+        BUNDLED_URDF.read_text(encoding="utf-8").replace('<limit effort="0.3" velocity="20.0"/>', "")
+    )
+    assert "<limit effort=" not in bare.read_text()
+    common = ["--side", "0.3", "--runs", "1", "--json"]
+    assert main(["calibrate", str(bare), *common, str(tmp_path / "x.json")]) == 2
+    assert "have no <limit velocity=...> above 0" in capsys.readouterr().err
+    assert main(["calibrate", str(bare), "--max-wheel-speed", "20", "--max-wheel-torque", "0.3",
+                 *common, str(tmp_path / "urdf.json")]) == 0  # fmt: skip
+    robot = f"urdf: {bare}, motors: {{max_speed: 20, max_torque: 0.3}}"
+    path = "path: {type: circle, radius: 1.0, period: 20}"
+    one = write_yaml(f"duration: 2\nrobot: {{{robot}}}\n{path}\n", "one.yaml")
+    assert main(["calibrate", str(one), *common, str(tmp_path / "scenario.json")]) == 0
+    assert (tmp_path / "urdf.json").read_bytes() == (tmp_path / "scenario.json").read_bytes()
+    two = write_yaml(
+        f"duration: 2\nrobots:\n- {{name: a, {robot}, {path}}}\n- {{name: b, {path}}}\n", "two.yaml"
+    )
+    capsys.readouterr()
+    assert main(["calibrate", str(two), *common, str(tmp_path / "two.json")]) == 2
+    assert capsys.readouterr().err == f"{two}: several robots: choose one with --robot (robots: a, b)\n"
+    assert main(["calibrate", str(two), "--robot", "c", *common, str(tmp_path / "two.json")]) == 2
+    assert capsys.readouterr().err == f"{two}: no robot named 'c' (robots: a, b)\n"
+    assert main(["calibrate", str(two), "--robot", "a", *common, str(tmp_path / "two.json")]) == 0
+    assert (tmp_path / "two.json").read_bytes() == (tmp_path / "scenario.json").read_bytes()
 
 
 def test_cli_refuses_bad_input_in_one_line(tmp_path, capsys):

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from runner.core import calibration
 from runner.core.geometry import Pose
 from runner.errors import SimulationError
-from runner.scenario.urdf_check import robot_model
+from runner.scenario.urdf_check import RobotModel
 from runner.sim.world import World
 
 #: Physics rate of the runs, Hz (the scenarios' default).
@@ -73,18 +72,11 @@ class Calibration:
     effective: calibration.Effective
 
 
-def calibrate(
-    urdf: str | Path,
-    left_joint: str,
-    right_joint: str,
-    side: float = 4.0,
-    runs: int = 5,
-    drive: Drive = Drive(),
-) -> Calibration:
-    """Drive `runs` squares each way and estimate the effective wheel radii and track (see the module's
-    docstring and runner.core.calibration)."""
+def calibrate(model: RobotModel, side: float = 4.0, runs: int = 5, drive: Drive = Drive()) -> Calibration:
+    """Drive `runs` squares each way with the checked robot `model` and estimate its effective wheel
+    radii and track (see the module's docstring and runner.core.calibration)."""
     done = [
-        drive_square(urdf, left_joint, right_joint, side, clockwise, 0.5 * math.pi * k / runs, drive)
+        drive_square(model, side, clockwise, 0.5 * math.pi * k / runs, drive)
         for clockwise in (True, False)
         for k in range(runs)
     ]
@@ -108,17 +100,11 @@ def calibrate(
 
 
 def drive_square(
-    urdf: str | Path,
-    left_joint: str,
-    right_joint: str,
-    side: float,
-    clockwise: bool,
-    heading: float,
-    drive: Drive = Drive(),
+    model: RobotModel, side: float, clockwise: bool, heading: float, drive: Drive = Drive()
 ) -> SquareRun:
     """One square of `side` m, starting at `heading` rad, driven by the wheel angles alone."""
     with World(PHYSICS_HZ) as world:
-        robot = world.add_robot(robot_model(str(urdf), (left_joint, right_joint)), Pose(0.0, 0.0, heading))
+        robot = world.add_robot(model, Pose(0.0, 0.0, heading))
         radius, track = robot.geometry.wheel_radius, robot.geometry.track_width
         world.step(round(_SETTLE * PHYSICS_HZ))
         poses, angles = [], []
@@ -146,9 +132,10 @@ def drive_square(
                 try:
                     now = _drive_segment(world, robot, np.array(signs), target, top, accel, now, record)
                 except SimulationError as exc:
+                    square = f"{name} {k + 1} of the {'cw' if clockwise else 'ccw'} square"
                     raise SimulationError(
-                        f"{urdf}: {name} {k + 1} of the {'cw' if clockwise else 'ccw'} square {exc}: do the "
-                        "wheels reach the ground, and can their motors turn them?"
+                        f"{model.source}: {square} {exc}: do the wheels reach the ground, and can their "
+                        "motors turn them?"
                     ) from None
         poses_in_square = _in_start_frame(np.array(poses))
         return SquareRun(
