@@ -1,0 +1,71 @@
+"""Where a robot's weight rests: the share of the ground's normal force each link carries, measured in
+PyBullet with the robot standing still.
+
+A robot description can load, pass every check and still not drive: fixed caster spheres that reach
+as low as the wheels (linorobot2's `2wd` as it ships) take the weight off the wheels, which then spin
+in place. What the solver does with four or more contacts is its own business, so the shares are
+measured, not derived from the geometry: the robot settles in a world of its own, its motors hold the
+wheels, and the contact forces are summed per link. A share of the weight too small for the wheels
+to grip is a warning at lint and run.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+
+import pybullet
+
+from runner.core.geometry import Pose
+from runner.scenario.urdf_check import RobotModel
+from runner.sim.world import World
+
+#: How long the robot settles before the forces are read (s), and over how long they are averaged.
+_SETTLE = 0.5
+_AVERAGE = 0.25
+_PHYSICS_HZ = 240
+#: Below this share of the weight on the driven wheels, they cannot be relied on to grip.
+LOW_WHEEL_SHARE = 0.5
+
+
+@dataclass(frozen=True)
+class Rest:
+    """The robot at rest: the share of the ground's normal force on each link touching it (by link
+    name, the base's included), and that of the two driven wheels together."""
+
+    shares: dict[str, float]
+    wheels: float
+
+    def warning(self) -> str | None:
+        """One line if the wheels carry too little of the weight to drive, else None."""
+        if self.wheels >= LOW_WHEEL_SHARE:
+            return None
+        others = sorted((s, n) for n, s in self.shares.items() if s > 0.0)[::-1]
+        carried = ", ".join(f"{name!r} {share:.0%}" for share, name in others[:4])
+        return (
+            f"at rest the driven wheels carry {self.wheels:.0%} of the weight ({carried}): they will spin "
+            "in place; lift the links that reach the ground below or level with the wheels"
+        )
+
+
+def rest(model: RobotModel) -> Rest:
+    """Settle the robot on flat ground with its wheels held and measure who carries its weight."""
+    with World(_PHYSICS_HZ) as world:
+        robot = world.add_robot(model, Pose(0.0, 0.0, 0.0))
+        robot.set_wheel_speeds(0.0, 0.0)
+        world.step(round(_SETTLE * _PHYSICS_HZ))
+        totals: dict[int, float] = defaultdict(float)
+        for _ in range(round(_AVERAGE * _PHYSICS_HZ)):
+            world.step()
+            for contact in pybullet.getContactPoints(
+                bodyA=world.ground, bodyB=robot.body, physicsClientId=world.client
+            ):
+                totals[contact[4]] += contact[9]  # link index on the robot, normal force
+        names = {-1: pybullet.getBodyInfo(robot.body, physicsClientId=world.client)[0].decode()}
+        for joint in range(pybullet.getNumJoints(robot.body, physicsClientId=world.client)):
+            names[joint] = pybullet.getJointInfo(robot.body, joint, physicsClientId=world.client)[12].decode()
+    whole = sum(totals.values())
+    if whole <= 0.0:
+        return Rest({}, 0.0)
+    shares = {names[link]: force / whole for link, force in totals.items()}
+    return Rest(shares, sum(totals.get(j, 0.0) for j in robot.joints) / whole)
