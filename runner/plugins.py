@@ -39,6 +39,7 @@ BUILTINS: dict[Kind, dict[str, str]] = {
         "truth": "runner.estimation.estimators:TruthEstimator",
         "odometry": "runner.estimation.estimators:OdometryEstimator",
         "ekf": "runner.estimation.estimators:EkfFusion",
+        "iekf": "runner.estimation.estimators:IekfFusion",
     },
 }
 

@@ -4,7 +4,8 @@ Physics-free: the robot drives its path exactly (each tick an arc at the referen
 rate at the tick's start, the wheels turning as commanded, the ground moving by the wheels' rim
 travel: PyBullet's slip on dry floor is ~5e-4 of it), and the project's own sensor
 models (`runner.core.sensors`, with this seed's calibration drawn by `draw_calibration`) read that
-motion at the control rate. `EkfFusion` gets the readings as the engine hands them over, and each
+motion at the control rate. The robot's estimator (`EkfFusion`, or `IekfFusion` for `type: iekf`)
+gets the readings as the engine hands them over, and each
 run is recorded in trace columns so that `runner.analysis.consistency` judges the ensemble exactly
 as it judges a batch of PyBullet runs. The filter's prior is true by construction: it derives its
 noise from the same settings the sensors draw from.
@@ -24,7 +25,8 @@ from runner.core.geometry import Pose, wrap_angle
 from runner.core.plugins import EstimatorContext, Measurements
 from runner.core.seeding import stream
 from runner.core.sensors import Encoders, FixReading, Gyro, PositionFix, draw_calibration
-from runner.estimation.estimators import EkfFusion, OdometryEstimator, OdometryParams, odometry_track_width
+from runner.estimation.estimators import OdometryEstimator, OdometryParams, odometry_track_width
+from runner.plugins import resolve
 from runner.scenario.load import load_scenario
 from runner.trace.record import Recorder, RobotTrace
 
@@ -54,7 +56,7 @@ def replay_run(
     pose = Pose(ref.x, ref.y, ref.theta)
     model = dataclasses.replace(GEOMETRY, track_width=odometry_track_width(GEOMETRY, sensors))
     context = EstimatorContext(pose, model, settings, stream(seed, spec.name, "estimator"))
-    fusion = EkfFusion(spec.estimator.params, context)
+    fusion = resolve("estimator", spec.estimator.type)(spec.estimator.params, context)
     dead_reckoning = OdometryEstimator(OdometryParams(), context)
     half, r = 0.5 * GEOMETRY.track_width, GEOMETRY.wheel_radius
     ticks = round(duration / ts) + 1

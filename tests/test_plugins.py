@@ -241,12 +241,12 @@ def test_the_docs_your_own_controller_yaml_lints(monkeypatch, write_yaml):
 def test_the_built_ins_are_plug_ins_found_like_any_other():
     """No special path: each built-in loads by its "module:Class" target and keeps its protocol."""
     from runner.core.control import AdaptiveController
-    from runner.estimation.estimators import EkfFusion, OdometryEstimator, TruthEstimator
+    from runner.estimation.estimators import EkfFusion, IekfFusion, OdometryEstimator, TruthEstimator
 
     assert plugins.resolve("controller", "adaptive") is AdaptiveController
     assert plugins.resolve("controller", "runner.core.control:AdaptiveController") is AdaptiveController
-    found = [plugins.resolve("estimator", name) for name in ("truth", "odometry", "ekf")]
-    assert found == [TruthEstimator, OdometryEstimator, EkfFusion]
+    found = [plugins.resolve("estimator", name) for name in ("truth", "odometry", "ekf", "iekf")]
+    assert found == [TruthEstimator, OdometryEstimator, EkfFusion, IekfFusion]
     assert {name: info.origin for name, info in plugins.installed("estimator").items()} == dict.fromkeys(
-        ("truth", "odometry", "ekf"), "built-in"
+        ("truth", "odometry", "ekf", "iekf"), "built-in"
     )

@@ -202,6 +202,10 @@ class EkfEstimator:
     predict raises EstimatorError.
     """
 
+    # The invariant EKF (runner.estimation.iekf) overrides these two, `_jacobian`, `_update`, `_correct`.
+    motion_jacobians = staticmethod(models.motion_jacobians)
+    fix_residual = staticmethod(models.fix_residual)
+
     def __init__(
         self,
         config: EkfConfig,
@@ -369,7 +373,7 @@ class EkfEstimator:
             raise EstimatorError("a fix with a heading needs fix_heading_std in the noise or the config")
         z = np.array(values, dtype=float).reshape(-1, 1)
         dof = len(values)
-        m = _Measurement("fix", t_measured, z, self._R_fix[dof], self._H_fix[dof], models.fix_residual, True)
+        m = _Measurement("fix", t_measured, z, self._R_fix[dof], self._H_fix[dof], self.fix_residual, True)
         return self._process(m, latency=t_now - t_measured)
 
     # -- machinery -------------------------------------------------------------------------------------
@@ -380,7 +384,7 @@ class EkfEstimator:
         dt = reading.t1 - reading.t0
         rate = self._rate_window(reading)
         u = (reading.d_left, reading.d_right, dt, rate, reading.closes)
-        F, G, g = models.motion_jacobians(kf.x, self.layout, *u[:3], kf.track_width, *u[3:])
+        F, G, g = self.motion_jacobians(kf.x, self.layout, *u[:3], kf.track_width, *u[3:])
         _, dtheta = models.body_increments(reading.d_left, reading.d_right, kf.track_width)
         # A track error not in the state is taken as white noise on each heading increment.
         track_var = 0.0 if self.layout.track is not None else (n.track_width_rel_std * dtheta) ** 2
@@ -415,13 +419,6 @@ class EkfEstimator:
         differences) and G's column i. Taken at the state and covariance before the predict."""
         kf, h = self._kf, 1e-6
         u = [reading.d_left, reading.d_right, reading.t1 - reading.t0]
-        rate = self._rate_window(reading)
-
-        def jacobian(d: list[float]) -> np.ndarray:
-            return models.motion_jacobians(
-                kf.x, self.layout, d[0], d[1], d[2], kf.track_width, rate, reading.closes
-            )[0]
-
         slip, count_var = self.noise.wheel_slip_std, self._count_var(reading)
         own = [
             max(0.0, v - (slip * d) ** 2) + count_var
@@ -432,10 +429,16 @@ class EkfEstimator:
             up, down = list(u), list(u)
             up[i] += h
             down[i] -= h
-            dF = (jacobian(up) - jacobian(down)) / (2.0 * h)
+            dF = (self._jacobian(reading, up) - self._jacobian(reading, down)) / (2.0 * h)
             FPdF = F @ kf.P @ dF.T
             terms.append((var, FPdF.T + FPdF, G[:, [i]]))
         return terms
+
+    def _jacobian(self, reading: _Reading, u: list[float]) -> np.ndarray:
+        """F of `reading` at the prior state with its (d_left, d_right, dt) replaced by u."""
+        rate = self._rate_window(reading)
+        x, track_width = self._kf.x, self._kf.track_width
+        return self.motion_jacobians(x, self.layout, *u, track_width, rate, reading.closes)[0]
 
     def _debias(self, m: _Measurement, reading: _Reading | None) -> np.ndarray | None:
         """First-order bias of a gyro update from its reading's noise (errors in variables).
@@ -466,18 +469,26 @@ class EkfEstimator:
         correction = self._debias(m, reading)
         if m.inflate != 1.0:
             kf.P = kf.P * m.inflate
+        self._update(m)
+        if correction is not None:
+            correction[self._considered] = 0.0
+            self._correct(correction)
+        kf.x[models.THETA, 0] = wrap_angle(kf.x[models.THETA, 0])
+        self._project(m.t)
+
+    def _update(self, m: _Measurement) -> None:
+        """The Kalman update of m: filterpy's, or with consider states `_consider_update`."""
         if self._considered:
             self._consider_update(m)
         else:
-            kf.update(
+            self._kf.update(
                 m.z, models.constant_jacobian, models.linear_measurement, R=m.R,
                 args=(m.H,), hx_args=(m.H,), residual=m.residual,
             )  # fmt: skip
-        if correction is not None:
-            correction[self._considered] = 0.0
-            kf.x = kf.x + correction
-        kf.x[models.THETA, 0] = wrap_angle(kf.x[models.THETA, 0])
-        self._project(m.t)
+
+    def _correct(self, dx: np.ndarray) -> None:
+        """Move the state by the correction dx (n, 1): x + dx."""
+        self._kf.x = self._kf.x + dx
 
     def _consider_update(self, m: _Measurement) -> None:
         """The Schmidt-Kalman update: the Kalman gain with the consider states' rows zeroed, so their
@@ -488,7 +499,7 @@ class EkfEstimator:
         PHt = kf.P @ m.H.T
         K = PHt @ np.linalg.inv(m.H @ PHt + m.R)
         K[self._considered] = 0.0
-        kf.x = kf.x + K @ y
+        self._correct(K @ y)
         I_KH = np.eye(self.layout.size) - K @ m.H
         kf.P = I_KH @ kf.P @ I_KH.T + K @ m.R @ K.T
 

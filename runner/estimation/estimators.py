@@ -97,9 +97,14 @@ class EkfFusion:
 
     Params = EkfConfig
 
-    def __init__(self, params: EkfConfig, context: EstimatorContext) -> None:
-        from runner.estimation.ekf import EkfEstimator  # filterpy and scipy: only when an EKF runs
+    @staticmethod
+    def filter_class() -> type:
+        """The filter it runs (imported here: filterpy and scipy load only when an EKF runs)."""
+        from runner.estimation.ekf import EkfEstimator
 
+        return EkfEstimator
+
+    def __init__(self, params: EkfConfig, context: EstimatorContext) -> None:
         config, initial, geometry, sensors = params, context.initial, context.geometry, context.sensors
         track_width = geometry.track_width
         if config.history_duration is None:
@@ -108,7 +113,7 @@ class EkfFusion:
         gyro_hz = sensors.gyro.rate if sensors.gyro is not None else None
         encoder_hz = sensors.encoders.rate
         slower = gyro_hz is not None and encoder_hz is not None and gyro_hz < encoder_hz
-        self.ekf = EkfEstimator(
+        self.ekf = self.filter_class()(
             config, ekf_noise(geometry, sensors), initial, geometry.wheel_radius, track_width,
             gyro_period=1.0 / gyro_hz if gyro_hz is not None and slower else None,
         )  # fmt: skip
@@ -168,6 +173,22 @@ class EkfFusion:
             "gyro_applied": sum(u.applied for u in gyros),
             "gyro_nis": np.mean([u.nis for u in gyros]) if gyros else np.nan,
         }
+
+
+class IekfFusion(EkfFusion):
+    """The invariant EKF (`runner.estimation.iekf`) in the estimator slot: the EKF's readings, options
+    and recorded values; its pose covariance is its belief's second moment in (x, y, theta)."""
+
+    @staticmethod
+    def filter_class() -> type:
+        from runner.estimation.iekf import InvariantEkf
+
+        return InvariantEkf
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """Covariance (3, 3) of (x, y, theta) about the estimate: m^2, m rad, rad^2."""
+        return self.ekf.pose_covariance
 
 
 #: Relative std of a wheel's ground travel about its rim travel per reading, on PyBullet's dry floor:

@@ -183,7 +183,7 @@ class RobotSpec(Strict):
         """The EKF's yaw_rate is the mean rate over whole encoder readings: a gyro period must be k
         readings' worth, or a reading k gyro periods' (see `runner.estimation.estimators.EkfFusion`)."""
         gyro, encoders = self.sensors.gyro, self.sensors.encoders
-        if self.estimator.type != "ekf" or gyro is None:
+        if not isinstance(self.estimator.params, EkfConfig) or gyro is None:  # ekf, iekf
             return self
         control_hz = 1.0 / self.controller.Ts
         gyro_hz, encoder_hz = (control_hz if r is None else r for r in (gyro.rate, encoders.rate))
