@@ -438,7 +438,7 @@ class EkfEstimator:
         """F of `reading` at the prior state with its (d_left, d_right, dt) replaced by u."""
         rate = self._rate_window(reading)
         x, track_width = self._kf.x, self._kf.track_width
-        return self.motion_jacobians(x, self.layout, *u, track_width, rate, reading.closes)[0]
+        return self.motion_jacobians(x, self.layout, u[0], u[1], u[2], track_width, rate, reading.closes)[0]
 
     def _debias(self, m: _Measurement, reading: _Reading | None) -> np.ndarray | None:
         """First-order bias of a gyro update from its reading's noise (errors in variables).

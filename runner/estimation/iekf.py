@@ -72,7 +72,7 @@ import numpy as np
 
 from runner.core.geometry import wrap_angle
 from runner.estimation import ekf_models as models
-from runner.estimation.ekf import EkfEstimator
+from runner.estimation.ekf import EkfEstimator, _Measurement, _Reading
 
 J = np.array([[0.0, -1.0], [1.0, 0.0]])
 #: Gauss-Hermite nodes and weights (probabilists', weights summing to 1) for the heading error's
@@ -211,24 +211,25 @@ class InvariantEkf(EkfEstimator):
 
     motion_jacobians = staticmethod(invariant_jacobians)
 
-    def fix_residual(self, z: np.ndarray, hz: np.ndarray) -> np.ndarray:  # type: ignore[override]  # reads the estimate
+    def fix_residual(self, z: np.ndarray, hz: np.ndarray) -> np.ndarray:
         """(E4): the innovation z - h(x) turned into the estimate's body frame (heading wrapped)."""
         y = models.fix_residual(z, hz)
         y[:2] = rotation(float(self._kf.x[models.THETA, 0])).T @ y[:2]
         return y
 
-    def _jacobian(self, reading, u: list[float]) -> np.ndarray:
+    def _jacobian(self, reading: _Reading, u: list[float]) -> np.ndarray:
         """F with the reading replaced by u (the errors-in-variables terms differentiate it in u), in
         the charts of the reading's own prediction: the applied correction is X_hat' exp(K y), and
         X_hat' moves with the noise as T' does, so the bias to remove is the EKF's, T'^-1 E[K_ekf y];
         differentiating T' too would add a spurious term."""
         x, layout, rate = self._kf.x, self.layout, self._rate_window(reading)
-        args = (self._kf.track_width, rate, reading.closes)
-        F = models.motion_jacobians(x, layout, *u, *args)[0]
-        after = models.propagate(x, layout, reading.d_left, reading.d_right, reading.t1 - reading.t0, *args)
+        track_width, closes = self._kf.track_width, reading.closes
+        F = models.motion_jacobians(x, layout, u[0], u[1], u[2], track_width, rate, closes)[0]
+        dt = reading.t1 - reading.t0
+        after = models.propagate(x, layout, reading.d_left, reading.d_right, dt, track_width, rate, closes)
         return _in_chart(F, theta=float(x[models.THETA, 0]), theta_after=float(after[models.THETA, 0]))[0]
 
-    def _update(self, m) -> None:
+    def _update(self, m: _Measurement) -> None:
         """Every update with its gain and the Joseph form, so that `_correct` moves the pose; then
         P is carried to the chart of X_hat+ (`right_jacobian`, E5)."""
         before = self._kf.x[:3, 0]
