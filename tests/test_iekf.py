@@ -195,6 +195,22 @@ def test_iekf_is_a_built_in_estimator_with_the_ekf_s_options():
     assert isinstance(choice.params, EkfConfig)
 
 
+def test_a_gyro_that_does_not_tile_the_encoder_interval_is_refused_for_the_iekf_too(write_yaml):
+    """The IEKF fuses the gyro as the EKF does, over whole encoder readings."""
+    from runner.errors import ScenarioError
+
+    text = """
+name: g
+duration: 1
+robot:
+  sensors: {encoders: {rate: 10}, gyro: {rate: 15}}
+  estimator: {type: iekf}
+path: {type: circle, radius: 1.0, period: 20}
+"""
+    with pytest.raises(ScenarioError, match=r"sensors\.gyro\.rate .* must divide one into the other"):
+        load_scenario(write_yaml(text))
+
+
 @pytest.fixture(scope="module")
 def circle_drift_iekf():
     robot = next(r for r in load_scenario("scenarios/circle_drift.yaml").robots if r.name == "ekf")
