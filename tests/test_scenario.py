@@ -127,7 +127,7 @@ robots:
         f"{path}:9:14: robots[1].sensors.gyro.rate: the sample period must be a whole number of physics "
         "steps of 1/240 s (got 0.142857 s = 34.2857 steps)",
         f"{path}:10:5: robots[1].estimator: unknown estimator type 'odometri'; did you mean 'odometry'? "
-        "(known: truth, odometry, ekf; or module:Class)",
+        "(known: truth, odometry, ekf, iekf; or module:Class)",
     ]
 
 
