@@ -232,7 +232,7 @@ class InvariantEkf(EkfEstimator):
     def _update(self, m: _Measurement) -> None:
         """Every update with its gain and the Joseph form, so that `_correct` moves the pose; then
         P is carried to the chart of X_hat+ (`right_jacobian`, E5)."""
-        before = self._kf.x[:3, 0]
+        before = self._kf.x[:3, 0].copy()
         self._consider_update(m)
         step = log_se2(np.linalg.inv(pose_matrix(*before)) @ pose_matrix(*self._kf.x[:3, 0]))
         reset = np.eye(self.layout.size)
