@@ -32,7 +32,7 @@ from matplotlib.lines import Line2D
 from runner.figures import NAMES, labels, summary
 from runner.figures.marks import Window, add_inset, disturbance_windows, draw_windows, zoom_end
 from runner.figures.review import write_review_figures
-from runner.figures.style import FILLS, LINESTYLES, MARKERS, PALETTE, save
+from runner.figures.style import FILLS, LINESTYLES, MARKERS, palette, save
 from runner.results import ended_early
 from runner.trace.derived import has_estimator, robot_colors, robot_specs, tracking_errors
 from runner.trace.record import RobotTrace, Trace
@@ -200,11 +200,12 @@ def _styled(entries, named: list[dict[str, str]]) -> tuple[list[Curve], list, li
     colour_names = [labels.join({k: v for k, v in f.items() if k != dash_key}) for f in named]
     colour_levels = list(dict.fromkeys(colour_names))
     dash_levels = list(dict.fromkeys(f[dash_key] for f in named)) if dash_key else []
+    colours = palette(len(colour_levels))
     curves = []
     for i, ((_, _, robot, spec), f, colour) in enumerate(zip(entries, named, colour_names, strict=True)):
         ci = colour_levels.index(colour)
         di = dash_levels.index(f[dash_key]) if dash_key else i
-        curves.append(Curve(robot, spec, PALETTE[ci % len(PALETTE)], LINESTYLES[di % len(LINESTYLES)],
+        curves.append(Curve(robot, spec, colours[ci], LINESTYLES[di % len(LINESTYLES)],
                             MARKERS[ci % len(MARKERS)], FILLS[di % len(FILLS)] if dash_key else FILLS[0],
                             i / len(entries)))  # fmt: skip
     if dash_key is None:

@@ -9,10 +9,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import matplotlib
+import matplotlib.colors
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from runner.results import write_atomically
+from runner.scenario.palette import distinct_colors
 
 FIGURE_SIZE = (3.4, 2.4)  # inches: one column of a two-column paper
 DPI = 300  # of the PNG; the PDF is vector
@@ -46,8 +48,14 @@ RC = {
 LINESTYLES = ("-", "--", ":", "-.")
 MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 FILLS = ("full", "none", "left", "top")
-#: Colours by index where the scenario gives none (matplotlib's default cycle).
-PALETTE = tuple(f"C{i}" for i in range(10))
+#: The first colours by index where the scenario gives none: matplotlib's default cycle, Tableau 10.
+TABLEAU = tuple(matplotlib.colors.to_rgb(c) for c in matplotlib.colors.TABLEAU_COLORS.values())
+
+
+def palette(count: int) -> list[tuple[float, float, float]]:
+    """`count` colours told apart by index: Tableau 10, then the perceptual palette's next ones (the
+    rule the video's robot colours follow, `runner.scenario.palette`)."""
+    return distinct_colors(TABLEAU, count)
 
 
 def save(stem: Path, draw: Callable[[Figure], None], size: tuple[float, float] = FIGURE_SIZE) -> list[Path]:

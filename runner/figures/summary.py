@@ -25,7 +25,7 @@ from matplotlib.transforms import Bbox
 
 from runner.analysis.metrics import compute_metrics
 from runner.figures import labels
-from runner.figures.style import FIGURE_SIZE, PALETTE, save
+from runner.figures.style import FIGURE_SIZE, palette, save
 from runner.results import write_atomically
 from runner.trace.record import RobotTrace, Trace
 
@@ -108,13 +108,14 @@ def position_error(robot: RobotTrace) -> np.ndarray:
 def _difference(figure: Figure, table: list[Row], refs: list[int], held: str) -> None:
     ax = figure.add_subplot()
     ax.axhline(0.0, color="0.5", linewidth=0.6, zorder=1)
+    colours = palette(len(table))
     for i, (row, ref) in enumerate(zip(table, refs, strict=True)):
         if i == ref:
             continue
         t, other = row.robot["t"], table[ref].robot
         n = min(len(t), len(other["t"]))  # the same control ticks, up to the shorter run's end
         ax.plot(t[:n], 100.0 * (position_error(row.robot)[:n] - position_error(other)[:n]),
-                color=PALETTE[i % len(PALETTE)], label=row.name)  # fmt: skip
+                color=colours[i], label=row.name)  # fmt: skip
     ax.set(xlabel="time (s)", ylabel="Δ|e| (cm)")
     ax.set_title(f"|e| against {reference_text(table, refs)}\n{held}", fontsize=8)
     ax.grid(True)
@@ -139,7 +140,7 @@ def _bars(figure: Figure, table: list[Row], refs: list[int], held: str) -> None:
     ):
         values = [row.metrics[metric] for row in table]
         shown = [np.nan if v is None else v * scale for v in values]
-        ax.barh(y, shown, color=[PALETTE[i % len(PALETTE)] for i in range(len(table))], height=0.7)
+        ax.barh(y, shown, color=palette(len(table)), height=0.7)
         ax.set_xlabel(heading)
         top = np.nanmax(shown) if np.any(np.isfinite(shown)) else 1.0
         ax.set_xlim(0.0, 1.05 * top)

@@ -34,6 +34,7 @@ from runner.core.sensors import SensorsConfig
 from runner.estimation.ekf_config import EkfConfig
 from runner.scenario.checks import RunLimits, limit_problems, physical_problems
 from runner.scenario.disturbances import DISTURBANCE_KINDS, FrictionPatch, RobotDisturbance
+from runner.scenario.palette import distinct_colors
 from runner.scenario.plugin_choice import ControllerChoice, EstimatorChoice
 from runner.scenario.video_config import VideoConfig
 from runner.scenario.yamlsource import READ_LIMITS, path_problem
@@ -76,7 +77,8 @@ else:
     RobotCriterionKey = _criterion_key(ROBOT_METRICS)
     CriterionKey = _criterion_key(CHECKABLE_METRICS)
 
-#: Named colours a robot may be given; robots without one take them in this order.
+#: Named colours a robot may be given; robots without one take them in this order, and from the
+#: eleventh on the perceptual palette's next colours (`runner.scenario.palette`).
 COLORS = {
     "orange": (0.90, 0.45, 0.10),
     "blue": (0.15, 0.40, 0.85),
@@ -301,9 +303,9 @@ class Scenario(Strict):
 
     def with_colors(self) -> Scenario:
         """This scenario with every robot's colour written out: its own, or the palette's in order."""
-        palette = list(COLORS.values())
+        palette = distinct_colors(list(COLORS.values()), len(self.robots))
         robots = [
-            r if r.color is not None else r.model_copy(update={"color": palette[i % len(palette)]})
+            r if r.color is not None else r.model_copy(update={"color": palette[i]})
             for i, r in enumerate(self.robots)
         ]
         return self.model_copy(update={"robots": robots})
