@@ -382,7 +382,7 @@ def _batch(args, loaded, stop) -> int:
             jobs_for(scenarios, args.seeds, args.out),
             args.jobs,
             stop,
-            lambda r: print(_job_line(r), flush=True),
+            _print_job,
         )
     except unavailable as exc:  # nothing ran
         print(exc, file=sys.stderr)
@@ -580,6 +580,16 @@ def _calibrate(args) -> int:
 
         write_report(args.json, json.dumps(figures(result), indent=2) + "\n")
     return EXIT_OK
+
+
+def _print_job(result) -> None:
+    """A finished job's line (stdout), then its video's framing note when it has one (stderr)."""
+    print(_job_line(result), flush=True)
+    run_json = Path(result.out_dir or ".") / "run.json"
+    if result.out_dir and run_json.is_file():
+        note = (json.loads(run_json.read_text(encoding="utf-8")).get("video") or {}).get("framing")
+        if note:
+            print(f"{result.job_name}: {note}", file=sys.stderr, flush=True)
 
 
 def _job_line(result) -> str:

@@ -427,9 +427,13 @@ def test_a_zone_is_drawn_strongly_only_while_it_acts_in_every_segment(tmp_path):
     config = VideoConfig(size=(320, 240), jobs=2)  # 2 s segments: the window spans two, in two processes
     render_video(trace, tmp_path / "zone.mp4", config=config)
     _, frames = decode(tmp_path / "zone.mp4")
-    ((u, v),), _ = video_camera(trace, config)(0.0).project([(0.0, 0.0, 0.0)])
-    centre = frames[:, round(v) - 1 : round(v) + 2, round(u) - 1 : round(u) + 2].mean(axis=(1, 2))
-    before, during, after = centre[15], centre[[45, 62]], centre[80]  # t = 0.5, 1.5 and 2.07, 2.67 s
+    camera = video_camera(trace, config)  # at 320x240 it follows the robot: the patch's pixel moves
+
+    def centre(frame: int) -> np.ndarray:
+        ((u, v),), _ = camera(frame / config.fps).project([(0.0, 0.0, 0.0)])
+        return frames[frame, round(v) - 1 : round(v) + 2, round(u) - 1 : round(u) + 2].mean(axis=(0, 1))
+
+    before, during, after = centre(15), [centre(45), centre(62)], centre(80)  # t = 0.5, 1.5, 2.07, 2.67 s
     assert np.abs(before - after).max() < 4  # not acting: the plain floor inside the outline
     for colour in during:
         assert np.abs(colour - before).max() > 20 and colour[2] > colour[0] + 10  # filled, bluish

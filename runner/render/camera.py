@@ -10,6 +10,7 @@ pixel: pixel (u, v) covers [u - 0.5, u + 0.5) x [v - 0.5, v + 0.5).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -241,3 +242,68 @@ def ground_point(camera: Camera, u: float, v: float) -> np.ndarray | None:
     if s < -1.0:  # the ground is behind the eye
         return None
     return near + s * (far - near)
+
+
+#: The narrowest a robot may look in the default framing, px: its body's narrower horizontal side.
+MIN_ROBOT_PX = 30.0
+
+
+def robot_widths(camera: Camera, centres, across: np.ndarray) -> np.ndarray:
+    """How wide (px) robots `across` (N,) m wide look in `camera`'s image at `centres` (N, 3) in m: the
+    image length of a horizontal segment that long through the centre, along the image's rows (in
+    an oblique view the depth is foreshortened; the width is what a reader takes for the size)."""
+    centres = np.asarray(centres, dtype=float).reshape(-1, 3)
+    side = camera.view[0, :3] * (1.0, 1.0, 0.0)
+    side = side / np.linalg.norm(side) if np.linalg.norm(side) > 1e-9 else np.array([1.0, 0.0, 0.0])
+    half = np.asarray(across, dtype=float).reshape(-1, 1) / 2.0 * side
+    left, _ = camera.project(centres - half)
+    right, _ = camera.project(centres + half)
+    return np.linalg.norm(right - left, axis=1)
+
+
+def follow_group(
+    camera: Camera, times: np.ndarray, bodies: np.ndarray, magnify: float, margin: float
+) -> tuple[Callable[[float], Camera], float]:
+    """A camera that looks through a window of `camera`'s image `magnify` times smaller, panned only
+    as far as it must to keep every point of `bodies` (K, P, 3) in m at `times` (K,) s inside it with
+    `margin` (fraction of the half-window) spare: the calmest camera that keeps the robots in view at
+    that size. Between times the window's position is interpolated, before and after held.
+
+    Returns the camera for each instant and the magnification used: `magnify`, or less where the
+    group at some time would not fit the window (the largest that keeps it whole)."""
+    size = np.array([camera.width, camera.height], dtype=float)
+    pixels = camera.project(np.asarray(bodies, dtype=float).reshape(-1, 3))[0].reshape(len(times), -1, 2)
+    lo, hi = pixels.min(axis=1) - 0.5, pixels.max(axis=1) + 0.5  # pixel edges, (K, 2)
+    spread = float(np.max((hi - lo) / size))  # of the widest moment, as a fraction of the image
+    magnify = max(1.0, min(magnify, (1.0 - margin) / spread)) if spread > 0 else magnify
+    window_size = size / magnify
+    spare = window_size * margin / 2.0
+    origin = (lo.min(axis=0) + hi.max(axis=0) - window_size) / 2.0  # start centred on the whole run
+    origins = np.empty_like(lo)
+    for k in range(len(times)):
+        origin = np.clip(origin, hi[k] + spare - window_size, lo[k] - spare)
+        origins[k] = origin
+
+    def at(t: float) -> Camera:
+        x0, y0 = (float(np.interp(t, times, origins[:, i])) for i in (0, 1))
+        x1, y1 = x0 + window_size[0], y0 + window_size[1]
+        return window(camera, x0, y0, x1, y1, camera.width, camera.height)
+
+    return at, magnify
+
+
+@dataclass(frozen=True)
+class Framing:
+    """A video's camera at each instant (call it with t in s), and the one-line note saying why it
+    does not show the whole run at once (None: it does)."""
+
+    at: Callable[[float], Camera]
+    note: str | None = None
+
+    def __call__(self, t: float) -> Camera:
+        return self.at(t)
+
+    @staticmethod
+    def still(camera: Camera) -> Framing:
+        """The framing of one camera for the whole video."""
+        return Framing(lambda t: camera)

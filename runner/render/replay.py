@@ -59,7 +59,7 @@ def _require_urdf(robot: dict) -> None:
 class ReplayScene:
     """The robots of a scenario (its plain-dict form, as a Trace holds it) in a fresh World, each
     chassis in its scenario colour (`color`, RGB 0..1); `reach` holds each robot's (horizontal radius,
-    height) around its base, m."""
+    height) around its base, m, and `across` its body's narrower horizontal side, m."""
 
     renderer = TINY
 
@@ -76,6 +76,7 @@ class ReplayScene:
                 self._paint(robot.body, spec.get("color"))
                 self._robots.append(robot)
             self.reach = [self._reach(robot.body) for robot in self._robots]
+            self.across = [float(np.ptp(self._extent(r.body)[:, :2], axis=0).min()) for r in self._robots]
         except BaseException:
             self.close()
             raise
@@ -92,11 +93,15 @@ class ReplayScene:
 
     def _reach(self, body: int) -> tuple[float, float]:
         """(horizontal radius, height) in m of `body` posed at the origin, around its base."""
-        links = range(-1, pybullet.getNumJoints(body, physicsClientId=self.client))
-        boxes = np.array([pybullet.getAABB(body, link, physicsClientId=self.client) for link in links])
-        lo, hi = boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)
+        lo, hi = self._extent(body)
         corners = np.array(list(itertools.product((lo[0], hi[0]), (lo[1], hi[1]))))
         return float(np.linalg.norm(corners, axis=1).max()), float(hi[2])
+
+    def _extent(self, body: int) -> np.ndarray:
+        """The box [[min], [max]] (2, 3) in m around every link of `body` posed at the origin."""
+        links = range(-1, pybullet.getNumJoints(body, physicsClientId=self.client))
+        boxes = np.array([pybullet.getAABB(body, link, physicsClientId=self.client) for link in links])
+        return np.stack([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
 
     def __enter__(self) -> ReplayScene:
         return self

@@ -26,7 +26,19 @@ import numpy as np
 
 from runner.errors import RunnerError
 from runner.lifetime import die_with
-from runner.render.camera import OBLIQUE, Camera, bounds, crop, fit, plan_view, zoom
+from runner.render.camera import (
+    MIN_ROBOT_PX,
+    OBLIQUE,
+    Camera,
+    Framing,
+    bounds,
+    crop,
+    fit,
+    follow_group,
+    plan_view,
+    robot_widths,
+    zoom,
+)
 from runner.render.compose import Composer, cap_height, panel_bands
 from runner.render.disturb import zones
 from runner.render.endcard import END_CARD_SECONDS, draw_end_card
@@ -66,8 +78,8 @@ def render_video(
     `config.enabled` is the caller's switch: this renders regardless. `progress(done, total)` is called
     with frame counts as frames are encoded. Returns `path`, `frames`, `size` [w, h] px, `fps`,
     `renderer` ("tiny": PyBullet's TinyRenderer draws the robots), `jobs` (processes used),
-    `segments`, `end_card_frames` (of `frames`; 0 for a run that went the whole duration) and
-    `wall_time_s`.
+    `segments`, `end_card_frames` (of `frames`; 0 for a run that went the whole duration), `framing`
+    (only when the camera follows the robots: the one-line note saying why) and `wall_time_s`.
 
     With more than one job the segments are rendered by processes started with multiprocessing's
     "spawn" method (no fork of a process holding OpenGL or PyBullet state), which re-imports the
@@ -75,7 +87,7 @@ def render_video(
     """
     start = time.perf_counter()
     out_path = Path(out_path)
-    video_camera(trace, config)  # fail early on a bad configuration, before any process starts
+    framing = video_camera(trace, config)  # fail early on a bad configuration, before any process starts
     simulated, card = _timeline(trace, config.fps)
     total = simulated + card
     step = max(1, round(SEGMENT_SECONDS * config.fps))
@@ -99,6 +111,7 @@ def render_video(
         "jobs": jobs,
         "segments": len(ranges),
         "end_card_frames": card,
+        **({"framing": framing.note} if framing.note else {}),
         "wall_time_s": time.perf_counter() - start,
     }
 
@@ -209,9 +222,9 @@ def _extent(trace: Trace) -> np.ndarray:
     return np.column_stack([xy, np.zeros(len(xy))])
 
 
-def _box(trace: Trace) -> np.ndarray:
-    """What the overview and top cameras must show: every path, trail and event, (2, 3) in m."""
-    box = bounds(_extent(trace), pad=0.25, min_size=1.0)
+def _box(trace: Trace, pad: float = 0.25) -> np.ndarray:
+    """What the overview and top cameras must show: every path, trail and event, `pad` m spare, (2, 3)."""
+    box = bounds(_extent(trace), pad=pad, min_size=1.0)
     box[1, 2] = ROBOT_HEIGHT
     return box
 
@@ -221,18 +234,18 @@ def _thinned(points: np.ndarray, most: int = 4000) -> np.ndarray:
     return points[:: max(1, len(points) // most)]
 
 
-def video_camera(trace: Trace, config: VideoConfig) -> Callable[[float], Camera]:
+def video_camera(trace: Trace, config: VideoConfig) -> Framing:
     """The camera of `trace`'s video for each instant t (s), as `render_video` frames it."""
     with ReplayScene(trace.scenario) as scene:
-        return _camera_for(trace, config, scene.reach)
+        return _camera_for(trace, config, scene)
 
 
-def _camera_for(
-    trace: Trace, config: VideoConfig, reach: list[tuple[float, float]]
-) -> Callable[[float], Camera]:
-    """The camera for each instant t (s) of the video. The overview and top cameras frame every path,
-    trail and event, and every robot whole at every recorded pose (`reach`: each robot's horizontal
-    radius and height, m), in the rows the panels leave."""
+def _camera_for(trace: Trace, config: VideoConfig, scene: ReplayScene) -> Framing:
+    """The camera for each instant t (s) of the video, in the rows the panels leave. The overview and
+    top cameras frame every path, trail and event, and every robot whole at every recorded pose. Where
+    a robot would then look narrower than MIN_ROBOT_PX, they frame the trajectories without spare
+    room; where still, they follow the group: a window panned over that view, zoomed in as far as the
+    robots need (or as the group at its widest allows), with a note saying so."""
     if not trace.robots or any(len(robot.data) == 0 for robot in trace.robots):
         raise VideoError("the trace has a robot without any recorded tick")
     width, height = config.size
@@ -240,26 +253,55 @@ def _camera_for(
         robot = _followed(trace, config.follow)
         half = FOLLOW_SPAN / 2.0
         _, rig = fit(np.array([[-half, -half, 0.0], [half, half, ROBOT_HEIGHT]]), *OBLIQUE, width, height)
-        return lambda t: rig.camera(np.append(position_at(robot, t), 0.0), width, height)
+        return Framing(lambda t: rig.camera(np.append(position_at(robot, t), 0.0), width, height))
     top, bottom = panel_bands(trace, width, height)  # the HUD and legend sit beside what is framed
     inner = height - top - bottom
-    bodies = _thinned(_footprints(trace, reach), 8000)
-    if config.camera == "top":
-        fitted = plan_view(bounds(np.concatenate([_box(trace), bodies]), min_size=1.0), width, inner)
-    else:
-        target, rig = fit(_box(trace), *OBLIQUE, width, inner, margin=MARGIN)
-        content = _thinned(_extent(trace))
-        content = np.concatenate([content, content + (0.0, 0.0, ROBOT_HEIGHT), bodies])
-        fitted = zoom(rig.camera(target, width, inner), content, MARGIN)
-    camera = crop(fitted, 0, -top, width, inner + bottom)
-    return lambda t: camera
+    bodies = _thinned(_footprints(trace, scene.reach), 8000)
+    times = np.unique(np.concatenate([robot["t"] for robot in trace.robots]))
+    # each robot's point on the ground under its base at each of those ticks, (robots, ticks, 3) in m
+    ground = np.stack([np.stack([np.interp(times, r["t"], r[c]) for c in ("x", "y", "z")], axis=-1)
+                       for r in trace.robots]) * (1.0, 1.0, 0.0)  # fmt: skip
+    across = np.repeat(scene.across, len(times))
+
+    def narrowest(camera: Camera) -> float:
+        return float(robot_widths(camera, ground.reshape(-1, 3), across).min())
+
+    for pad in (0.25, 0.0):
+        fitted = _fitted(trace, config.camera, width, inner, bodies, pad)
+        if (smallest := narrowest(fitted)) >= MIN_ROBOT_PX:
+            return Framing.still(crop(fitted, 0, -top, width, inner + bottom))
+    corners = np.concatenate([ground + offset for offset in _corner_offsets(scene.reach)], axis=0)
+    at, used = follow_group(fitted, times, corners.transpose(1, 0, 2), MIN_ROBOT_PX / smallest, MARGIN)
+    note = (
+        f"video: all of the run at {width}x{height} px shows robots {smallest:.0f} px across (under "
+        f"{MIN_ROBOT_PX:.0f}); the {config.camera} camera follows them at {smallest * used:.0f} px"
+    )
+    return Framing(lambda t: crop(at(t), 0, -top, width, inner + bottom), note)
+
+
+def _fitted(trace: Trace, camera: str, width: int, height: int, bodies: np.ndarray, pad: float) -> Camera:
+    """The still camera of `camera` ("overview", "top") for width x height px that shows the run's
+    paths, trails and events with `pad` m spare and every robot's `bodies` (N, 3) whole."""
+    if camera == "top":
+        return plan_view(bounds(np.concatenate([_box(trace, pad), bodies]), min_size=1.0), width, height)
+    target, rig = fit(_box(trace, pad), *OBLIQUE, width, height, margin=MARGIN)
+    content = _thinned(_extent(trace))
+    content = np.concatenate([content, content + (0.0, 0.0, ROBOT_HEIGHT), bodies])
+    return zoom(rig.camera(target, width, height), content, MARGIN)
+
+
+def _corner_offsets(reach: list[tuple[float, float]]) -> list[np.ndarray]:
+    """The offsets (robots, 1, 3) from each robot's ground point to each corner of its box (`reach`)."""
+    radius, tall = np.array(reach).T
+    signs = itertools.product((-1.0, 1.0), (-1.0, 1.0), (0.0, 1.0))
+    return [np.stack([sx * radius, sy * radius, sz * tall], axis=-1)[:, None, :] for sx, sy, sz in signs]
 
 
 def _pictures(trace: Trace, config: VideoConfig, scene: ReplayScene, times: Iterable[float | None]):
     """The frame at each simulated time t (s) of `times`, None for the end card of a run that ended
     early: RGB (height, width, 3) uint8, one after another."""
     width, height = config.size
-    camera_at = _camera_for(trace, config, scene.reach)
+    camera_at = _camera_for(trace, config, scene)
     plan = config.camera == "top"
     composer = Composer(trace, scene, width, height, _box(trace), inset=config.inset, plan=plan)
     card: np.ndarray | None = None
