@@ -19,6 +19,7 @@ from scipy.stats import chi2
 
 from runner.analysis.metrics import compute_metrics
 from runner.assets import BUNDLED_URDF
+from runner.figures import REVIEW_NAMES as REVIEW_NAMES_LISTED
 from runner.figures.labels import variant_label
 from runner.figures.marks import add_inset, label_rows, zoom_end
 from runner.figures.plots import held_text, write_comparison_figures, write_figures
@@ -28,16 +29,9 @@ from runner.trace.record import COLUMNS, RobotTrace, Trace
 
 KINDS = ["error_x", "error_y", "error_theta", "trajectory", "gain"]
 NAMES = [f"{kind}.{fmt}" for kind in KINDS for fmt in ("pdf", "png")]
-#: The reviewer's figures of a run with an EKF and disturbances (runner.figures.review), in file order.
-REVIEW = [
-    "error_norm",
-    "error_path",
-    "commands",
-    "estimation_error",
-    "nees_nis",
-    "disturbance_zoom",
-    "trajectory_time",
-]
+#: The reviewer's figures of a run with an EKF and disturbances (runner.figures.review), in file order:
+#: all that the package lists (the report shows them in this order).
+REVIEW = list(REVIEW_NAMES_LISTED)
 REVIEW_NAMES = [f"{kind}.{fmt}" for kind in REVIEW for fmt in ("pdf", "png")]
 #: What a comparison writes besides the compare_ figures of the KINDS (runner.figures.summary).
 SUMMARY_NAMES = [f"compare_{kind}.{fmt}" for kind in ("difference", "iae_rms") for fmt in ("pdf", "png")] + [

@@ -27,12 +27,12 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 
 from runner.figures import NAMES, labels, summary
+from runner.figures.fitting import legend_below
 from runner.figures.marks import Window, add_inset, disturbance_windows, draw_windows, zoom_end
 from runner.figures.review import write_review_figures
-from runner.figures.style import FILLS, LINESTYLES, MARKERS, palette, save
+from runner.figures.style import FILLS, LEGEND_LIMIT, LINESTYLES, MARKERS, palette, save
 from runner.results import ended_early
 from runner.trace.derived import has_estimator, robot_colors, robot_specs, tracking_errors
 from runner.trace.record import RobotTrace, Trace
@@ -52,8 +52,6 @@ KINDS = dict(
     )
 )
 MARKS_PER_CURVE = 6  # markers along each curve
-#: The most robots a per-run figure's legend names one by one; beyond, one entry summarises them.
-LEGEND_LIMIT = 12
 
 
 @dataclass(frozen=True)
@@ -289,7 +287,7 @@ def _time_figure(figure: Figure, plan: Plan, kind: str) -> None:
             _line(inset, curve, t[early], y[early])
         inset.set_xlim(min(t[0] for t in ticks), t_zoom)
         ax.indicate_inset_zoom(inset, edgecolor="0.4", alpha=0.8)
-    _legend(figure, shown.entries())
+    legend_below(figure, shown.entries())
     _say_if_empty(ax, plan)
 
 
@@ -341,17 +339,5 @@ def _trajectory_figure(figure: Figure, plan: Plan) -> None:
     entries += plan.entries() or [(c.handle(), "actual") for c in plan.curves[:1]]
     if believed:
         entries.append(({"color": "0.3", "linestyle": ":"}, "believed"))
-    _legend(figure, entries)
+    legend_below(figure, entries)
     _say_if_empty(ax, plan)
-
-
-def _legend(figure: Figure, entries: list) -> None:
-    """The legend below the axes, in as many columns as fit a column's width; an entry's handle is
-    an artist (or a tuple of them) or the style of a Line2D."""
-    if not entries:
-        return
-    widest = max(len(text) for _, text in entries)
-    columns = max(1, min(len(entries), int(3.3 // (0.062 * widest + 0.45))))
-    handles = [Line2D([], [], **h) if isinstance(h, dict) else h for h, _ in entries]
-    texts = [text for _, text in entries]
-    figure.legend(handles, texts, loc="outside lower center", ncols=columns)

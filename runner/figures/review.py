@@ -24,14 +24,14 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.lines import Line2D
 
 from runner.analysis.consistency import NIS_SENSORS, has_covariance, nees_per_tick
 from runner.core.geometry import wrap_angle
 from runner.errors import RunnerError
 from runner.estimation.ekf_models import average_chi2_bounds
+from runner.figures.fitting import legend_below
 from runner.figures.marks import disturbance_windows, draw_windows
-from runner.figures.style import FIGURE_SIZE, LINESTYLES, save
+from runner.figures.style import FIGURE_SIZE, LEGEND_LIMIT, LINESTYLES, save
 from runner.trace.derived import robot_colors, robot_specs
 from runner.trace.record import RobotTrace, Trace
 
@@ -116,21 +116,15 @@ def _finish(figure: Figure, axes: list, title: str, entries: Sequence[tuple[Any,
         ax.grid(True)
     axes[0].set_title(title)
     axes[-1].set_xlabel("time (s)")
-    _legend(figure, entries)
-
-
-def _legend(figure: Figure, entries: Sequence[tuple[Any, str]]) -> None:
-    """Entries (a Line2D style, its text) below the axes, up to three a row."""
-    if entries:
-        handles = [Line2D([], [], **style) for style, _ in entries]
-        figure.legend(
-            handles, [text for _, text in entries], loc="outside lower center", ncols=min(3, len(entries))
-        )
+    legend_below(figure, entries)
 
 
 def _robot_entries(robots) -> list[tuple[dict, str]]:
+    """A legend entry per robot of several; one saying what the lines are for more than LEGEND_LIMIT."""
     if len(robots) < 2:
         return []
+    if len(robots) > LEGEND_LIMIT:
+        return [({"color": "0.4"}, f"{len(robots)} robots, a line each")]
     return [({"color": color, "linestyle": dash}, robot.name) for robot, color, dash, _ in robots]
 
 
@@ -226,9 +220,7 @@ def _nees_nis(figure: Figure, robots) -> None:
         ({"color": "0.3"}, "this run"),
         ({"color": "C3", "linestyle": "--", "linewidth": 0.8}, "95 % χ² bounds"),
     ]
-    robot_entries = (
-        [({"color": color}, robot.name) for robot, color, _, _ in robots] if len(robots) > 1 else []
-    )
+    robot_entries = [(style | {"linestyle": "-"}, text) for style, text in _robot_entries(robots)]  # solid
     _finish(figure, axes, "consistency of the estimator (one run)", entries + robot_entries)
 
 
@@ -260,7 +252,7 @@ def _zooms(figure: Figure, robots, windows) -> None:
         ax.grid(True)
     axes[-1].set_xlabel("time (s)")
     figure.suptitle("position error around each disturbance", fontsize=9)
-    _legend(figure, _robot_entries(robots))
+    legend_below(figure, _robot_entries(robots))
 
 
 def tick_step(duration: float) -> float:
@@ -324,4 +316,4 @@ def _trajectory_time(figure: Figure, robots) -> None:
         ({"color": "0.3", "marker": "s", "linestyle": "None", "markeredgecolor": "k"}, "end"),
     ]
     entries += _robot_entries(robots) or [({"color": robots[0][1], "marker": "o"}, "truth")]
-    _legend(figure, entries)
+    legend_below(figure, entries)

@@ -13,6 +13,7 @@ import matplotlib.colors
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from runner.figures.fitting import fit_texts
 from runner.results import write_atomically
 from runner.scenario.palette import distinct_colors
 
@@ -44,6 +45,8 @@ RC = {
     "pdf.fonttype": 42,  # TrueType in the PDF: text stays text in an editor
 }
 
+#: The most robots a figure's legend names one by one; beyond, one entry summarises them.
+LEGEND_LIMIT = 12
 #: Dash patterns, marker shapes and marker fills, cycled so that coincident curves stay distinguishable.
 LINESTYLES = ("-", "--", ":", "-.")
 MARKERS = ("o", "s", "^", "D", "v", "P", "X")
@@ -60,11 +63,13 @@ def palette(count: int) -> list[tuple[float, float, float]]:
 
 def save(stem: Path, draw: Callable[[Figure], None], size: tuple[float, float] = FIGURE_SIZE) -> list[Path]:
     """Draw one figure of `size` (in; one column by default) with `draw(figure)` and write `stem`.pdf
-    and `stem`.png, each atomically."""
+    and `stem`.png, each atomically. A title or legend entry that would pass the figure's edge is
+    wrapped to fit, and the figure made as much taller as the wrapping added."""
     with matplotlib.rc_context(RC):  # type: ignore[arg-type]  # the stub wants its Literal key names
         figure = Figure(figsize=size, dpi=DPI, layout="constrained")
         FigureCanvasAgg(figure)
         draw(figure)
+        fit_texts(figure)
         paths = []
         for fmt in FORMATS:
             path = stem.with_name(f"{stem.name}.{fmt}")

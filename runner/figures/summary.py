@@ -18,6 +18,7 @@ import io
 from dataclasses import dataclass
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.font_manager import FontProperties
@@ -25,10 +26,13 @@ from matplotlib.transforms import Bbox
 
 from runner.analysis.metrics import compute_metrics
 from runner.figures import labels
+from runner.figures.fitting import legend_below, shortened
 from runner.figures.style import FIGURE_SIZE, palette, save
 from runner.results import write_atomically
 from runner.trace.record import RobotTrace, Trace
 
+#: The most of the figure's width the bar chart's names may take.
+NAME_SHARE = 0.35
 #: The height of a row of text (in): of a one-column legend, of a table.
 LEGEND_ROW, TABLE_ROW = 0.16, 0.19
 #: Table 1's columns: (heading, metric in metrics.json, scale to the printed unit, digits).
@@ -120,7 +124,7 @@ def _difference(figure: Figure, table: list[Row], refs: list[int], held: str) ->
     ax.set_title(f"|e| against {reference_text(table, refs)}\n{held}", fontsize=8)
     ax.grid(True)
     if ax.get_lines()[1:]:
-        figure.legend(loc="outside lower center", ncols=1)
+        legend_below(figure, list(zip(*ax.get_legend_handles_labels(), strict=True)))
 
 
 def percent(value: float | None, reference: float | None) -> float | None:
@@ -152,7 +156,9 @@ def _bars(figure: Figure, table: list[Row], refs: list[int], held: str) -> None:
             ax.text(x, yi, f" {text} ", va="center", ha="right" if inside else "left", fontsize=8,
                     color="white" if inside else "black")  # fmt: skip
         ax.grid(True, axis="x")
-    axes[0].set_yticks(y, [row.name for row in table])
+    font = FontProperties(size=matplotlib.rcParams["ytick.labelsize"])
+    room = NAME_SHARE * figure.bbox.width  # a long name shortened in its middle: Table 1 has it whole
+    axes[0].set_yticks(y, [shortened(figure, row.name, room, font) for row in table])
     figure.suptitle(f"against {reference_text(table, refs)}\n{held}", fontsize=8)
 
 
