@@ -53,7 +53,8 @@ def batch(tmp_path_factory):
 
 def test_a_batch_writes_the_report_beside_its_results(batch):
     page = (batch / "report" / "index.html").read_text(encoding="utf-8")
-    assert page.count("<video") == 2 and page.count("<img") == 10
+    figures = [f for run in ("kick", "strict") for f in (batch / run).glob("*.png")]  # paper's and reviewer's
+    assert page.count("<video") == 2 and page.count("<img") == len(figures) == 19
     assert "rms_position_error = " in page and "expected &lt;= 0.001" in page  # the reason line, escaped
     assert "push 1 N s" in page  # the disturbance event
     assert "RMS of the true position error against the reference" in page  # the registry's meaning

@@ -33,7 +33,7 @@ import yaml
 from runner.analysis.registry import METRICS, ROBOT_METRICS
 from runner.analysis.verdict import STATUSES
 from runner.batch.plan import consistency_folder
-from runner.figures import NAMES as FIGURES
+from runner.figures import COMPARISON_FIGURES, RUN_FIGURES
 from runner.figures.labels import join, variant_factors, variant_label
 from runner.report.formats import KEY_METRICS
 from runner.results import write_atomically
@@ -41,6 +41,8 @@ from runner.results import write_atomically
 ROWS_FILE = "rows.json"
 CONSISTENCY = consistency_folder("")  # the suffix of a variant's consistency folder
 NOT_JUDGED = "not judged"  # a folder shown without a recorded verdict
+#: What a figure's PNG is linked to beside it when written: its PDF, and Table 1's CSV and Markdown.
+ALSO_AS = (".pdf", ".csv", ".md")
 STATUS_CLASS = {"passed": "pass", "failed": "fail", "error": "err", "not run": "none", "new": "new",
                 "unchecked": "unch", NOT_JUDGED: "none"}  # fmt: skip
 
@@ -255,7 +257,7 @@ def _scenario_section(
     parts.append(f'<p class="muted">results: {link}</p>')
     of = f" ({shown})" if shown else ""
     parts.append(_video(folder, report_dir, index, f"Video{of}"))
-    figures = [f for f in (folder / f"{n}.png" for n in FIGURES) if f.is_file()]
+    figures = [f for f in (folder / f"{n}.png" for n in RUN_FIGURES) if f.is_file()]
     parts.append(_figures(figures, report_dir, f"Figures{of}"))
     parts.append(_metrics_table(metrics, f"Metrics{of}"))
     parts.append(_events_table(folder))
@@ -299,6 +301,8 @@ def _video(folder: Path, report_dir: Path, index: int, title: str = "Video") -> 
     attributes = size + (f' poster="{_href(poster, report_dir)}"' if poster.is_file() else "")
     attributes += f' src="{_href(video, report_dir)}"'
     caption = f"{frames} frames at {fps:g} fps ({frames / fps:g} s), {width}x{height}" if fps > 0 else ""
+    if info.get("framing"):  # the camera follows the robots: say why
+        caption = f"{caption}. {info['framing']}" if caption else str(info["framing"])
     element = f'<video controls muted playsinline preload="metadata"{attributes}>'
     return f'<h3>{_e(title)}</h3><div class="media">{element}</video></div><p class="muted">{_e(caption)}</p>'
 
@@ -318,8 +322,9 @@ def _figures(figures: list[Path], report_dir: Path, title: str = "Figures") -> s
         return ""
     items = []
     for png in figures:
-        pdf = png.with_suffix(".pdf")
-        link = f' (<a href="{_href(pdf, report_dir)}">PDF</a>)' if pdf.is_file() else ""
+        others = [f for f in (png.with_suffix(s) for s in ALSO_AS) if f.is_file()]  # the PDF, a table's text
+        links = ", ".join(f'<a href="{_href(f, report_dir)}">{f.suffix[1:].upper()}</a>' for f in others)
+        link = f" ({links})" if links else ""
         items.append(
             f'<figure><img src="{_href(png, report_dir)}" alt="{_e(png.stem)}">'
             f"<figcaption>{_e(png.stem)}{link}</figcaption></figure>"
@@ -328,7 +333,7 @@ def _figures(figures: list[Path], report_dir: Path, title: str = "Figures") -> s
 
 
 def _comparison(group: str, folder: Path, report_dir: Path) -> str:
-    figures = [f for f in (folder / f"compare_{n}.png" for n in FIGURES) if f.is_file()]
+    figures = [f for f in (folder / f"{n}.png" for n in COMPARISON_FIGURES) if f.is_file()]
     return f"<h2>Comparison: {_e(group)}</h2>" + _figures(figures, report_dir) if figures else ""
 
 
