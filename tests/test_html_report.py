@@ -295,7 +295,7 @@ def test_the_page_plays_in_chromium_from_a_server_and_from_file(batch, tmp_path)
             found, errors = browser.open(url)
             assert errors == [], url
             assert found["scripts"] == 0
-            assert len(found["videos"]) == 2 and len(found["images"]) == 10, url
+            assert len(found["videos"]) == 2 and len(found["images"]) == 19, url  # the paper's and reviewer's
             for video in found["videos"]:
                 assert video["readyState"] >= 2 and video["duration"] == pytest.approx(2.0, abs=0.15), url
                 assert video["poster"].endswith(".jpg")
