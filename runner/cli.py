@@ -398,7 +398,7 @@ def _batch(args, loaded, stop) -> int:
             jobs_for(scenarios, args.seeds, args.out),
             args.jobs,
             stop,
-            lambda r: print(_job_line(r), flush=True),
+            _print_job,
         )
     except unavailable as exc:  # nothing ran
         print(exc, file=sys.stderr)
@@ -618,6 +618,16 @@ def _calibrated_model(args):
         return spec_model(robots[name], scenario.packages)
     except RobotProblem as exc:
         raise ScenarioError([f"{source}: {problem}" for _, problem in exc.problems]) from None
+
+
+def _print_job(result) -> None:
+    """A finished job's line (stdout), then its video's framing note when it has one (stderr)."""
+    print(_job_line(result), flush=True)
+    run_json = Path(result.out_dir or ".") / "run.json"
+    if result.out_dir and run_json.is_file():
+        note = (json.loads(run_json.read_text(encoding="utf-8")).get("video") or {}).get("framing")
+        if note:
+            print(f"{result.job_name}: {note}", file=sys.stderr, flush=True)
 
 
 def _job_line(result) -> str:
