@@ -403,6 +403,7 @@ def test_cli_writes_video_and_figures_and_no_video_writes_none(tmp_path, capsys)
         ("mine.mp4", "follow", "robot"),
     ]
     assert renders[1]["frames"] == 20 and (folder / "mine.mp4").stat().st_size > 0
+    assert "the overview camera follows them" in capsys.readouterr().err  # the run's framing note
     assert main(["render", str(folder), "--video-size", "65x48"]) == 2  # odd: refused in one line
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"{folder}: cannot render: video.size: width and height must be even for H.264 in yuv420p "
