@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pytest
 from pydantic import ValidationError
+from scipy.stats import chi2
 
 from runner.core.geometry import Pose, wrap_angle
 from runner.estimation.ekf import EkfEstimator, EstimatorError
@@ -632,6 +633,42 @@ def test_wheels_spinning_on_ice_are_caught_by_the_gyro_and_the_calibration_stays
     assert np.all(np.abs(states[:, layout.bias]) <= 5 * 0.01 + 1e-12)
     final = math.hypot(ekf.pose.x - run.truth[-1, 0], ekf.pose.y - run.truth[-1, 1])
     assert final < 0.1
+
+
+def test_a_slip_that_builds_up_below_each_readings_gate_is_found_by_the_summed_innovations():
+    """For 3 s the right wheel reads 1.5 % more than the ground's travel: no gyro reading alone leaves
+    the slip gate, and filtered reading by reading (slip_window 0) the track factor takes the slip
+    for calibration (0.05 off, 2.5 of its prior's sigmas). The innovations summed over 1 s find it:
+    most of those readings are taken as slip, the track factor stays within 0.03 and the pose ends
+    closer."""
+    robot = Robot(slip_std=0.005, gyro_std=0.005)
+    creeping = range(150, 180)
+    noise = noise_of(robot, wheel_scale_std=0.01, gyro_bias_std=0.01, track_width_rel_std=0.02)
+    outcome = {}
+    for window in (0.0, 1.0):
+        rng = np.random.default_rng(11)
+        run = simulate(rng, robot, 400)
+        run.readings[list(creeping), 1] *= 1.015
+        config = EkfConfig(
+            estimate_gyro_bias=True, estimate_wheel_scale=True, estimate_track_width=True, slip_window=window
+        )
+        ekf = EkfEstimator(config, noise, Pose(0.0, 0.0, 0.0), RADIUS, TRACK)
+        fixes = fixes_every(run, rng, 10, robot.fix_std)
+        gyro, track = [], []
+        for k in range(1, len(run.t)):
+            ekf.predict(run.t[k], *run.readings[k - 1])
+            gyro += [ekf.update_gyro(t_g, rate) for t_g, rate in run.gyro[k - 1]]
+            for t_m, x, y in fixes.get(k, []):
+                ekf.update_fix(run.t[k], t_m, x, y)
+            track.append(ekf.state[ekf.layout.track])
+        slipped = {k for k, result in enumerate(gyro) if result.status == "deweighted"}
+        error = math.hypot(ekf.pose.x - run.truth[-1, 0], ekf.pose.y - run.truth[-1, 1])
+        outcome[window] = slipped, max(abs(np.array(track) - 1.0)), error
+        assert all(gyro[k].nis < chi2.ppf(config.slip_gate_probability, 1) for k in creeping)
+    (alone, track_alone, error_alone), (summed, track_summed, error_summed) = outcome[0.0], outcome[1.0]
+    assert not alone and track_alone > 0.05
+    assert len(summed & set(creeping)) >= 20 and len(summed - set(creeping)) <= 3
+    assert track_summed < 0.03 and error_summed < 0.5 * error_alone
 
 
 def test_a_scale_prior_the_filter_does_not_estimate_is_a_consider_state():

@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
@@ -244,6 +245,7 @@ class EkfEstimator:
         self._gate = {} if p is None else {dof: float(chi2.ppf(p, dof)) for dof in (2, 3)}
         slip = config.slip_gate_probability
         self._slip_gate = None if slip is None else float(chi2.ppf(slip, 1))
+        self._gyro_window: deque[tuple[float, float, float, float]] = deque()  # see _disagree
         rows = np.eye(self.layout.size)
         self._H_fix = {2: rows[[models.X, models.Y]], 3: rows[[models.X, models.Y, models.THETA]]}
         self._H_gyro = rows[[models.YAW_RATE]].copy()
@@ -516,6 +518,46 @@ class EkfEstimator:
         for i, mean, half in boxes:
             x[i, 0] = min(max(x[i, 0], mean - half), mean + half)
 
+    def _considered_share(self, H: np.ndarray) -> float:
+        """The part of a scalar measurement's innovation variance (H, (1, n)) that the consider states
+        explain: h P_cc^-1 h^T with h its covariance with them. It is the same error at every reading
+        (the consider states are never updated), so it does not average out in a sum."""
+        c = self._considered
+        if not c:
+            return 0.0
+        h = (H @ self._kf.P)[:, c]
+        return float((h @ np.linalg.solve(self._kf.P[np.ix_(c, c)], h.T))[0, 0])
+
+    def _disagree(self, t: float, y: float, s: float, persistent: float, gate: float) -> float | None:
+        """The slip test of a gyro reading at t (s) with innovation y (rad/s) of variance s, of which
+        `persistent` is the consider states' (`_considered_share`): None if the wheels and the gyro
+        agree, else the excess ((rad/s)^2) its reading's wheels are given (see _slip).
+
+        Two tests at the slip gate (gate): the reading's own NIS, y^2 / s (a sudden slip), and that of the
+        innovations summed over the last `slip_window` s, (sum y)^2 / var(sum y). A consistent filter's
+        innovations are white but for the consider states' share, which is one error seen again and
+        again: var(sum y) = sum (s - persistent) + (sum sqrt(persistent))^2. On ice the disagreement
+        builds up over a second or so, each reading's share of it well inside its own noise, which
+        the sum of ten readings shows before the filter has taken it for calibration. The excess is
+        the reading's own, or the squared mean disagreement of the window if larger; a reading outside
+        the gate alone is explained by its own excess and stays out of the sums (else a spin of a few
+        readings would hold the sum outside for a whole window after it).
+        """
+        window, span = self._gyro_window, self.config.slip_window
+        if y * y / s > gate:  # a slip of its own, explained by its own excess: not for the sum
+            excess: float | None = y * y - s
+        else:
+            window.append((t, y, s, persistent))
+            excess = None
+        while window and window[0][0] <= t - span + _EPS:
+            window.popleft()
+        if window and span > 0.0:
+            total = math.fsum(w[1] for w in window)
+            white = math.fsum(w[2] - w[3] for w in window)
+            if total**2 / (white + math.fsum(math.sqrt(w[3]) for w in window) ** 2) > gate:
+                excess = max(y * y - s, (total / len(window)) ** 2)
+        return excess
+
     def _slip(self, reading: _Reading, pos: int, excess: float, H: np.ndarray) -> None:
         """The wheels and the gyro disagree beyond their noise: take the excess of the gyro's squared
         innovation over its variance (excess, (rad/s)^2) as slip of the reading's wheels, on the
@@ -545,11 +587,13 @@ class EkfEstimator:
         y = m.residual(m.z, m.H @ kf.x)
         A = m.H @ kf.P @ m.H.T
         nis = float(y[:, 0] @ np.linalg.solve(A + m.R, y[:, 0]))
-        slipped = m.sensor == "gyro" and self._slip_gate is not None and nis > self._slip_gate
-        if slipped and reading is not None and reading.G is not None:
-            self._slip(reading, pos, float(y[0, 0]) ** 2 - float(A[0, 0] + m.R[0, 0]), m.H)
-            self._apply(m, reading)
-            return "deweighted", nis, y, m
+        if m.sensor == "gyro" and self._slip_gate is not None:
+            s = float(A[0, 0] + m.R[0, 0])
+            excess = self._disagree(m.t, float(y[0, 0]), s, self._considered_share(m.H), self._slip_gate)
+            if excess is not None and reading is not None and reading.G is not None:
+                self._slip(reading, pos, excess, m.H)
+                self._apply(m, reading)
+                return "deweighted", nis, y, m
         reset = self.config.gate_reset_after
         gate = self._gate.get(len(y)) if m.gated else None  # None: ungated, or no gate configured
         if gate is not None and nis > gate:

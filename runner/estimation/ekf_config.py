@@ -163,6 +163,14 @@ class EkfConfig(Strict):
         "its reading's wheels get the slip variance that explains it and the body its travel as position "
         "variance, then the gyro is applied; null: the gyro is never gated",
     )
+    slip_window: float = Field(
+        0.0,
+        ge=0.0,
+        le=60.0,
+        description="s: the gyro's innovations summed over this window are tested at the slip gate too, "
+        "so a disagreement that builds up over several readings, each inside its own gate, is found "
+        "before the calibration states absorb it; 0: each reading alone",
+    )
     gate_action: Literal["deweight", "reject"] = Field(
         "deweight",
         description="what is done with a fix outside the gate: deweight applies it with its noise scaled "
