@@ -78,16 +78,27 @@ def polyline(
 
 def fill(frame: np.ndarray, polygon_px: np.ndarray, color: RGB, opacity: float) -> None:
     """Blend a filled polygon (N, 2) px into `frame` at `opacity` 0..1."""
-    x0, y0 = np.maximum(np.floor(polygon_px.min(axis=0)).astype(int) - 1, 0)
-    x1, y1 = np.ceil(polygon_px.max(axis=0)).astype(int) + 2
+    fill_all(frame, [polygon_px], color, opacity)
+
+
+def fill_all(frame: np.ndarray, polygons: list[np.ndarray], color: RGB, opacity: float) -> None:
+    """Blend filled polygons (each (N, 2) px) into `frame` at `opacity` 0..1, in one pass: where they
+    overlap, once."""
+    if not polygons:
+        return
+    x0, y0 = np.maximum(np.floor(np.min([p.min(axis=0) for p in polygons], axis=0)).astype(int) - 1, 0)
+    x1, y1 = np.ceil(np.max([p.max(axis=0) for p in polygons], axis=0)).astype(int) + 2
     x1, y1 = min(x1, frame.shape[1]), min(y1, frame.shape[0])
     if x0 >= x1 or y0 >= y1:
         return
     mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
-    cv2.fillPoly(mask, [fixed(polygon_px - (x0, y0))], 255, cv2.LINE_AA, SHIFT)
-    alpha = mask[:, :, None].astype(np.float32) * (opacity / 255.0)
+    for polygon in polygons:  # one by one: fillPoly given several would leave their overlap as a hole
+        cv2.fillPoly(mask, [fixed(polygon - (x0, y0))], 255, cv2.LINE_AA, SHIFT)
+    touched = mask > 0  # blend only there: polygons spread over the frame cover little of it
+    alpha = mask[touched][:, None].astype(np.float32) * (opacity / 255.0)
     region = frame[y0:y1, x0:x1]
-    region[:] = (region * (1.0 - alpha) + np.asarray(color, np.float32) * alpha + 0.5).astype(np.uint8)
+    blended = region[touched] * (1.0 - alpha) + np.asarray(color, np.float32) * alpha + 0.5
+    region[touched] = blended.astype(np.uint8)
 
 
 def arrow(frame: np.ndarray, tail, head, color: RGB, thickness: int) -> None:

@@ -7,6 +7,11 @@ at `SUPERSAMPLE` times the resolution; the crop is shrunk back (anti-aliasing) a
 frame through the renderer's segmentation mask, so robots sit above whatever was drawn before, each
 inside a thin dark outline grown from that mask.
 Without the floor and without shadows, the cost is that of the robots' pixels (see README, Videos).
+
+A robot whose picture would be less than `SPRITE_BELOW` px across (at 480 rows) is drawn instead as
+the flat-shaded polyhedra of its visual shapes (`runner.render.sprites`), through the same camera:
+at that size a mesh shows nothing more, and a fleet of them costs no PyBullet call (the renderer
+would go through every body of the scene for every window).
 """
 
 from __future__ import annotations
@@ -19,8 +24,9 @@ import numpy as np
 
 from runner.core.geometry import Pose
 from runner.render.camera import Camera, crop
-from runner.render.draw import fill
+from runner.render.draw import fill_all
 from runner.render.quiet import quiet
+from runner.render.sprites import Sprites, robot_polyhedra
 from runner.sim.bullet import pybullet
 from runner.sim.world import World, robot_model_of
 
@@ -41,6 +47,8 @@ TINTED_ABOVE = 0.3
 OUTLINE, OUTLINE_WIDTH = (35, 35, 35), 2.0
 #: The contact shadow under each robot: its radius (share of the robot's), offset (m) and opacity.
 SHADOW_SIZE, SHADOW_OFFSET, SHADOW_OPACITY = 0.75, np.array([-0.02, 0.03, 0.0]), 0.12
+#: Robots whose projected box is narrower and lower than this (px, at 480 rows) are drawn as sprites.
+SPRITE_BELOW = 48
 #: The light: direction towards it (world), and the ambient/diffuse/specular shares of the TinyRenderer.
 LIGHT = {
     "lightDirection": [0.4, -0.6, 1.0],
@@ -76,10 +84,21 @@ class ReplayScene:
                 self._paint(robot.body, spec.get("color"))
                 self._robots.append(robot)
             self.reach = [self._reach(robot.body) for robot in self._robots]
+            self.sprites = Sprites(
+                [self._polyhedra(robot) for robot in self._robots], LIGHT, OUTLINE, OUTLINE_WIDTH
+            )
         except BaseException:
             self.close()
             raise
-        self._positions = [np.zeros(3) for _ in self._robots]
+        origin = (np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0, 1.0]))
+        self._poses: list[tuple[np.ndarray, np.ndarray]] = [origin] * len(self._robots)
+        self._wheels: list[np.ndarray | None] = [None] * len(self._robots)
+        self._teleported = False
+
+    def _polyhedra(self, robot):
+        """The robot's sprite, its axle frame posed at the origin for it."""
+        robot.set_base_state((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+        return robot_polyhedra(robot.body, self.client)
 
     def _paint(self, body: int, color) -> None:
         """Tint the bright visual shapes of `body` (the chassis) `color`; none glints (no specular)."""
@@ -111,44 +130,83 @@ class ReplayScene:
             self.world.close()
 
     def place(self, poses: list[tuple[np.ndarray, np.ndarray]], wheels: list[np.ndarray | None]) -> None:
-        """Teleport every robot: one (position (3,) m, quaternion (x, y, z, w)) of its axle frame each,
-        and its wheel angles (left, right) in rad where known (None leaves the wheels as they are)."""
-        for i, (robot, (position, quaternion), angles) in enumerate(
-            zip(self._robots, poses, wheels, strict=True)
+        """Pose every robot: one (position (3,) m, quaternion (x, y, z, w)) of its axle frame each,
+        and its wheel angles (left, right) in rad where known (None leaves the wheels as they are).
+        PyBullet's bodies are moved only when a frame renders a mesh."""
+        self._poses = [
+            (np.asarray(p, dtype=float), np.asarray(q, dtype=float))
+            for (p, q), _ in zip(poses, self._robots, strict=True)
+        ]
+        self._wheels = [w if w is not None else old for w, old in zip(wheels, self._wheels, strict=True)]
+        self._teleported = False
+
+    def _teleport(self) -> None:
+        """Move PyBullet's bodies to the poses last placed, once."""
+        if self._teleported:
+            return
+        for robot, (position, quaternion), angles in zip(
+            self._robots, self._poses, self._wheels, strict=True
         ):
             robot.set_base_state(position, quaternion)
-            self._positions[i] = np.asarray(position, dtype=float)
             if angles is not None:
                 robot.set_wheel_angles(angles)
+        self._teleported = True
 
-    def windows(self, camera: Camera) -> list[tuple[int, int, int, int]]:
-        """Pixel boxes (x0, y0, x1, y1) of the frame that hold robots, overlapping ones merged."""
-        boxes = []
-        for position, (radius, height) in zip(self._positions, self.reach, strict=True):
-            offsets = itertools.product((-radius, radius), (-radius, radius), (-position[2], height))
-            corners = position + np.array(list(offsets))
-            pixels, in_front = camera.project(corners)
-            if not in_front.all():
-                continue
-            x0, y0 = np.floor(pixels.min(axis=0)).astype(int) - PAD
-            x1, y1 = np.ceil(pixels.max(axis=0)).astype(int) + PAD + 1
+    def _boxes(self, camera: Camera) -> list[tuple[tuple[int, int, int, int], int] | None]:
+        """Each robot's pixel box (x0, y0, x1, y1) in the frame, padded by PAD and clipped to it, with
+        its size before clipping (px, the longer side); None for a robot partly behind the camera or
+        wholly outside the frame."""
+        corners = np.array(list(itertools.product((-1, 1), (-1, 1), (0, 1))), dtype=float)
+        reach = np.array(self.reach)
+        positions = np.array([position for position, _ in self._poses])
+        lower = np.where(corners[:, 2] == 0, -positions[:, None, 2], reach[:, None, 1])  # ground to top
+        offsets = np.stack(
+            [corners[None, :, 0] * reach[:, None, 0], corners[None, :, 1] * reach[:, None, 0], lower], axis=2
+        )
+        pixels, in_front = camera.project(positions[:, None, :] + offsets)
+        pixels, in_front = pixels.reshape(len(positions), -1, 2), in_front.reshape(len(positions), -1)
+        low = np.floor(pixels.min(axis=1)).astype(int) - PAD
+        high = np.ceil(pixels.max(axis=1)).astype(int) + PAD + 1
+        sizes = (high - low).max(axis=1)
+        boxes: list[tuple[tuple[int, int, int, int], int] | None] = []
+        for (x0, y0), (x1, y1), size, seen in zip(low, high, sizes, in_front.all(axis=1), strict=True):
             x0, y0, x1, y1 = max(0, x0), max(0, y0), min(camera.width, x1), min(camera.height, y1)
-            if x0 < x1 and y0 < y1:
-                boxes.append((x0, y0, x1, y1))
-        return _cheaper(_merged(boxes), len(self._robots))
+            visible = seen and x0 < x1 and y0 < y1
+            boxes.append(((int(x0), int(y0), int(x1), int(y1)), int(size)) if visible else None)
+        return boxes
 
-    def compose(self, frame: np.ndarray, camera: Camera) -> None:
-        """Render the robots through `camera` and blend them into `frame` (height, width, 3), in place,
-        each over a soft contact shadow."""
-        for position, (radius, _) in zip(self._positions, self.reach, strict=True):
-            angle = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
-            ring = np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], axis=1)
-            pixels, in_front = camera.project(
-                position * (1, 1, 0) + SHADOW_OFFSET + SHADOW_SIZE * radius * ring
-            )
-            if in_front.all():
-                fill(frame, pixels, (0, 0, 0), SHADOW_OPACITY)
-        for x0, y0, x1, y1 in self.windows(camera):
+    def _split(self, camera: Camera, sprite_below: float | None) -> tuple[list[int], list[tuple]]:
+        """The robots drawn as sprites (indices), and the pixel boxes (x0, y0, x1, y1) of the frame to
+        render the others in, overlapping ones merged (`sprite_below`: see `compose`)."""
+        least = (SPRITE_BELOW if sprite_below is None else sprite_below) * camera.height / 480
+        small, meshes = [], []
+        for i, found in enumerate(self._boxes(camera)):
+            if found is not None:
+                box, size = found
+                if size < least:
+                    small.append(i)
+                else:
+                    meshes.append(box)
+        return small, _cheaper(_merged(meshes), len(self._robots))
+
+    def compose(self, frame: np.ndarray, camera: Camera, sprite_below: float | None = None) -> None:
+        """Draw the robots through `camera` into `frame` (height, width, 3), in place, each over a soft
+        contact shadow: those whose box is under `sprite_below` px across (at 480 rows; default
+        SPRITE_BELOW) as sprites, then the others rendered by PyBullet and blended in."""
+        if not self._robots:
+            return
+        angle = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+        ring = np.stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)], axis=1)
+        grounds = np.array([position * (1, 1, 0) for position, _ in self._poses]) + SHADOW_OFFSET
+        radii = SHADOW_SIZE * np.array([radius for radius, _ in self.reach])
+        pixels, in_front = camera.project(grounds[:, None, :] + radii[:, None, None] * ring)
+        pixels, in_front = pixels.reshape(len(grounds), len(ring), 2), in_front.reshape(len(grounds), -1)
+        fill_all(frame, list(pixels[in_front.all(axis=1)]), (0, 0, 0), SHADOW_OPACITY)
+        small, windows = self._split(camera, sprite_below)
+        self.sprites.draw(frame, camera, small, self._poses)
+        if windows:
+            self._teleport()
+        for x0, y0, x1, y1 in windows:
             rgb, alpha = self._render(crop(camera, x0, y0, x1, y1, SUPERSAMPLE))
             ring = cv2.dilate(alpha, self._kernel(camera.height)) - alpha
             size = (x1 - x0, y1 - y0)
@@ -170,11 +228,13 @@ class ReplayScene:
         radius = max(1, round(OUTLINE_WIDTH * SUPERSAMPLE * height / 480))
         return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
 
-    def photograph(self, camera: Camera, background=(255, 255, 255)) -> np.ndarray:
+    def photograph(
+        self, camera: Camera, background=(255, 255, 255), sprite_below: float | None = None
+    ) -> np.ndarray:
         """The robots alone through `camera` on a plain `background`: RGB (height, width, 3), uint8."""
         frame = np.empty((camera.height, camera.width, 3), np.uint8)
         frame[:] = background
-        self.compose(frame, camera)
+        self.compose(frame, camera, sprite_below)
         return frame
 
     def _render(self, camera: Camera) -> tuple[np.ndarray, np.ndarray]:

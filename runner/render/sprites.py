@@ -1,0 +1,247 @@
+"""Robots too small in a frame for their meshes to show more: drawn by OpenCV as flat-shaded polygons.
+
+A robot whose picture would be under `ReplayScene`'s sprite size is drawn without PyBullet: each
+visual shape of its URDF (box; cylinder and capsule as a prism of `SIDES` sides; sphere as a short
+prism; a mesh as its link's box) becomes a convex polyhedron in the robot's axle frame, built once.
+Each frame moves every robot's polyhedra to its pose and projects all of them with the frame's own
+camera in one numpy pass; the faces turned towards the camera are shaded by the renderer's light
+(ambient + diffuse), painted far to near, each robot over a dark outline round its silhouette like
+the one a rendered robot gets. So a sprite keeps the mesh's colours, shape, heading and place.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from runner.render.camera import Camera
+from runner.render.draw import SHIFT, fixed
+from runner.sim.bullet import pybullet
+
+#: Sides of the prism that stands for a cylinder (a wheel a few pixels across).
+SIDES = 8
+#: Faces smaller than this on screen (px²) are not drawn: they would not change a pixel.
+LEAST_FACE = 0.25
+
+
+@dataclass(frozen=True)
+class Polyhedra:
+    """The convex pieces of one robot in its axle frame: corners (P, 3) m, the corners of each piece;
+    faces as lists of corner indices, anticlockwise seen from outside; each face's outward normal
+    (F, 3) and RGB colour (F, 3)."""
+
+    points: np.ndarray
+    pieces: list[slice]
+    faces: list[np.ndarray]
+    normals: np.ndarray
+    colors: np.ndarray
+
+
+def _transform(position, orientation, points: np.ndarray) -> np.ndarray:
+    rotation = np.array(pybullet.getMatrixFromQuaternion(orientation)).reshape(3, 3)
+    return points @ rotation.T + np.asarray(position)
+
+
+def _rotation(quaternions: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) of unit quaternions (N, 4) (x, y, z, w)."""
+    x, y, z, w = quaternions.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=1),
+        ],
+        axis=1,
+    )
+
+
+def _box(half) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Corners (8, 3) and the six faces of a box of half extents `half` centred on the origin."""
+    hx, hy, hz = half
+    corners = np.array([[sx * hx, sy * hy, sz * hz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)])
+    faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]]
+    return corners, [np.array(f) for f in faces]
+
+
+def _prism(radius: float, length: float, sides: int = SIDES) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Corners (2 sides, 3) and faces of a prism round the z axis standing for a cylinder."""
+    angle = 2.0 * np.pi * np.arange(sides) / sides
+    ring = np.stack([radius * np.cos(angle), radius * np.sin(angle)], axis=1)
+    corners = np.concatenate(
+        [
+            np.column_stack([ring, np.full(sides, -length / 2)]),
+            np.column_stack([ring, np.full(sides, length / 2)]),
+        ]
+    )
+    k = np.arange(sides)
+    faces = [k[::-1], k + sides] + [
+        np.array([i, (i + 1) % sides, sides + (i + 1) % sides, sides + i]) for i in k
+    ]
+    return corners, faces
+
+
+def _shape(kind: int, dimensions) -> tuple[np.ndarray, list[np.ndarray]] | None:
+    """The polyhedron of one visual shape in its own frame; None for a mesh (or anything else)."""
+    if kind == pybullet.GEOM_BOX:
+        return _box(np.asarray(dimensions) / 2.0)
+    if kind == pybullet.GEOM_CYLINDER:
+        return _prism(dimensions[1], dimensions[0])
+    if kind == pybullet.GEOM_CAPSULE:
+        return _prism(dimensions[1], dimensions[0] + 2.0 * dimensions[1])
+    if kind == pybullet.GEOM_SPHERE:
+        return _prism(dimensions[0], dimensions[0])
+    return None
+
+
+def _link_frame(body: int, link: int, client: int):
+    """Position and orientation of a link's URDF frame, which its visual shapes are placed in."""
+    if link >= 0:
+        state = pybullet.getLinkState(body, link, physicsClientId=client)
+        return state[4], state[5]
+    inertial = pybullet.getDynamicsInfo(body, -1, physicsClientId=client)[3:5]
+    com = pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
+    return pybullet.multiplyTransforms(*com, *pybullet.invertTransform(*inertial))
+
+
+def robot_polyhedra(body: int, client: int) -> Polyhedra:
+    """The visual shapes of `body`, as posed now (its axle frame at the world origin), as Polyhedra."""
+    points, pieces, faces, normals, colors = [], [], [], [], []
+    count = 0
+    for shape in pybullet.getVisualShapeData(body, physicsClientId=client):
+        link, kind, dimensions, local_position, local_orientation, rgba = shape[1:4] + shape[5:8]
+        if rgba[3] <= 0.0:
+            continue
+        made = _shape(kind, dimensions)
+        if made is None:
+            lo, hi = (np.asarray(c) for c in pybullet.getAABB(body, link, physicsClientId=client))
+            corners, polygons = _box((hi - lo) / 2.0)
+            corners = corners + (lo + hi) / 2.0
+        else:
+            corners, polygons = made
+            frame = pybullet.multiplyTransforms(
+                *_link_frame(body, link, client), local_position, local_orientation
+            )
+            corners = _transform(*frame, corners)
+        centre = corners.mean(axis=0)
+        for polygon in polygons:
+            a, b, c = corners[polygon[:3]]
+            normal = np.cross(b - a, c - a)
+            normal /= np.linalg.norm(normal)
+            if np.dot(normal, corners[polygon].mean(axis=0) - centre) < 0.0:
+                normal = -normal  # keep it outward whatever the winding
+                polygon = polygon[::-1]
+            faces.append(polygon + count)
+            normals.append(normal)
+            colors.append(255.0 * np.asarray(rgba[:3]))
+        points.append(corners)
+        pieces.append(slice(count, count + len(corners)))
+        count += len(corners)
+    return Polyhedra(np.concatenate(points), pieces, faces, np.array(normals), np.array(colors))
+
+
+@dataclass(frozen=True)
+class _Table:
+    """The faces of several robots' Polyhedra side by side, grouped by corner count: per group the
+    corner indices (F, n) into the robots' concatenated corners, and per face its robot (position in
+    the drawn list), outward normal (F, 3) and colour (F, 3)."""
+
+    corners: list[np.ndarray]
+    owner: list[np.ndarray]
+    normals: list[np.ndarray]
+    colors: list[np.ndarray]
+
+
+def _table(shapes: list[Polyhedra]) -> _Table:
+    groups: dict[int, list[tuple[np.ndarray, int, np.ndarray, np.ndarray]]] = {}
+    offset = 0
+    for k, shape in enumerate(shapes):
+        for face, normal, color in zip(shape.faces, shape.normals, shape.colors, strict=True):
+            groups.setdefault(len(face), []).append((face + offset, k, normal, color))
+        offset += len(shape.points)
+    rows = list(groups.values())
+    return _Table(
+        [np.array([f for f, _, _, _ in g]) for g in rows],
+        [np.array([k for _, k, _, _ in g]) for g in rows],
+        [np.array([n for _, _, n, _ in g]) for g in rows],
+        [np.array([c for _, _, _, c in g]) for g in rows],
+    )
+
+
+class Sprites:
+    """Draws robots as their shaded Polyhedra (one per robot, in the scene's order)."""
+
+    def __init__(self, robots: list[Polyhedra], light: dict, outline, outline_width: float):
+        self.robots, self.outline, self.outline_width = robots, outline, outline_width
+        direction = np.asarray(light["lightDirection"], dtype=float)
+        self.light = direction / np.linalg.norm(direction)
+        self.ambient, self.diffuse = light["lightAmbientCoeff"], light["lightDiffuseCoeff"]
+        self._tables: dict[tuple[int, ...], _Table] = {}
+
+    def draw(self, frame: np.ndarray, camera: Camera, which: list[int], poses) -> None:
+        """Draw robots `which` (indices) at `poses` (position (3,), quaternion (x, y, z, w) of each
+        robot's axle frame, all robots) into `frame`, in place, far to near."""
+        if not which:
+            return
+        shapes = [self.robots[i] for i in which]
+        key = tuple(which)
+        if key not in self._tables:
+            self._tables = {key: _table(shapes)}  # the same robots, frame after frame
+        table = self._tables[key]
+        positions = np.array([poses[i][0] for i in which], dtype=float)
+        rotations = _rotation(np.array([poses[i][1] for i in which], dtype=float))
+        sizes = [len(s.points) for s in shapes]
+        owner = np.repeat(np.arange(len(which)), sizes)
+        local = np.concatenate([s.points for s in shapes])
+        world = np.einsum("nij,nj->ni", rotations[owner], local) + positions[owner]
+        pixels, in_front = camera.project(world)
+        depth = -(np.column_stack([world, np.ones(len(world))]) @ camera.view[2])  # distance ahead, m
+        starts = np.concatenate([[0], np.cumsum(sizes)])
+        robot_depth = np.add.reduceat(depth, starts[:-1]) / sizes
+        seen = np.logical_and.reduceat(in_front, starts[:-1])
+        rank = np.empty(len(which), int)
+        rank[np.argsort(-robot_depth, kind="stable")] = np.arange(len(which))  # far first
+        points = fixed(pixels)
+        faces = []  # (rank, -depth, group, row) of every face drawn
+        for g, corners in enumerate(table.corners):
+            u, v = pixels[corners, 0], pixels[corners, 1]
+            area = 0.5 * ((u * np.roll(v, -1, axis=1)).sum(axis=1) - (v * np.roll(u, -1, axis=1)).sum(axis=1))
+            facing = (area < -LEAST_FACE) & seen[table.owner[g]]  # anticlockwise from outside: clockwise
+            rows = np.flatnonzero(facing)  # with rows downwards
+            faces.append(
+                (rank[table.owner[g][rows]], -depth[corners[rows]].mean(axis=1), np.full(len(rows), g), rows)
+            )
+        order_rank, order_depth, group, row = (np.concatenate(c) for c in zip(*faces, strict=True))
+        order = np.lexsort((order_depth, order_rank))
+        colors = [
+            self._shaded(rotations[o], n, c)
+            for o, n, c in zip(table.owner, table.normals, table.colors, strict=True)
+        ]
+        polygons = [points[c] for c in table.corners]
+        ring = _ring(max(1.0, self.outline_width * camera.height / 480))
+        outlined = -1
+        for i in order:
+            g, r = group[i], row[i]
+            k = table.owner[g][r]
+            if rank[k] != outlined:  # a robot's first face: its outline first, over what is farther
+                outlined = rank[k]
+                for piece in shapes[k].pieces:
+                    grown = points[starts[k] + piece.start : starts[k] + piece.stop, None, :] + ring
+                    cv2.fillConvexPoly(
+                        frame, cv2.convexHull(grown.reshape(-1, 2)), self.outline, cv2.LINE_AA, SHIFT
+                    )
+            cv2.fillConvexPoly(frame, polygons[g][r], colors[g][r], cv2.LINE_AA, SHIFT)
+
+    def _shaded(self, rotations: np.ndarray, normals: np.ndarray, colors: np.ndarray) -> list:
+        """Faces' colours (F, 3) lit as the renderer lights them, their normals (F, 3) turned by
+        `rotations` (F, 3, 3): ambient plus diffuse, no specular."""
+        facing_light = np.clip(np.einsum("fij,fj->fi", rotations, normals) @ self.light, 0.0, None)
+        return np.clip(colors * (self.ambient + self.diffuse * facing_light)[:, None], 0.0, 255.0).tolist()
+
+
+def _ring(radius: float, count: int = 8) -> np.ndarray:
+    """Fixed-point offsets (count, 2) on a circle of `radius` px: a convex piece's corners moved by
+    each of them span the piece grown by its outline."""
+    angle = 2.0 * np.pi * np.arange(count) / count
+    return np.round(radius * (1 << SHIFT) * np.stack([np.cos(angle), np.sin(angle)], axis=1)).astype(np.int32)
