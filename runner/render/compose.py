@@ -15,7 +15,7 @@ from runner.render.overlay import Overlay, painted_robots
 from runner.render.replay import ReplayScene
 from runner.render.text import Text
 from runner.render.trails import Trails
-from runner.trace.derived import interpolate, optional_column, pose_at
+from runner.trace.derived import optional_column
 from runner.trace.record import RobotTrace, Trace
 
 #: Columns of the true wheel angles (left, right), rad, which turn the wheels in the video when recorded.
@@ -95,7 +95,8 @@ class Composer:
         acting = actions(trace)
         self.floor = Floor(extent, zones(trace), text, thickness, plan)
         self.overlay = Overlay(trace, acting, text, thickness)
-        self.trails = Trails(self.overlay.robots, thickness)
+        self.timeline = self.overlay.timeline
+        self.trails = Trails(self.overlay.robots, thickness, self.timeline)
         self.panels = panels(trace, width, height)
         duration = float(trace.scenario["duration"])
         chart = (round(0.36 * width), round(0.30 * height))
@@ -104,12 +105,11 @@ class Composer:
 
     def frame(self, camera: Camera, t: float) -> np.ndarray:
         """The frame at simulated time t (s): RGB (height, width, 3) uint8."""
+        positions, quaternions = self.timeline.poses(t)
+        wheels = self.timeline.at(t, WHEEL_COLUMNS) if any(self._spinning) else [None] * len(positions)
         self.scene.place(
-            [pose_at(robot, t) for robot in self.trace.robots],
-            [
-                interpolate(robot, t, WHEEL_COLUMNS) if spins else None
-                for robot, spins in zip(self.trace.robots, self._spinning, strict=True)
-            ],
+            list(zip(positions, quaternions, strict=True)),
+            [angles if spins else None for angles, spins in zip(wheels, self._spinning, strict=True)],
         )
         image = self.trails.image(lambda cam: self.floor.image(cam, t), camera, t, self.floor.state(t))
         self.overlay.draw_under(image, camera, t)

@@ -86,16 +86,18 @@ def fill_all(frame: np.ndarray, polygons: list[np.ndarray], color: RGB, opacity:
     overlap, once."""
     if not polygons:
         return
-    x0, y0 = np.maximum(np.floor(np.min([p.min(axis=0) for p in polygons], axis=0)).astype(int) - 1, 0)
-    x1, y1 = np.ceil(np.max([p.max(axis=0) for p in polygons], axis=0)).astype(int) + 2
+    every = np.concatenate(polygons)
+    x0, y0 = np.maximum(np.floor(every.min(axis=0)).astype(int) - 1, 0)
+    x1, y1 = np.ceil(every.max(axis=0)).astype(int) + 2
     x1, y1 = min(x1, frame.shape[1]), min(y1, frame.shape[0])
     if x0 >= x1 or y0 >= y1:
         return
     mask = np.zeros((y1 - y0, x1 - x0), np.uint8)
-    for polygon in polygons:  # one by one: fillPoly given several would leave their overlap as a hole
-        cv2.fillPoly(mask, [fixed(polygon - (x0, y0))], 255, cv2.LINE_AA, SHIFT)
-    touched = mask > 0  # blend only there: polygons spread over the frame cover little of it
-    alpha = mask[touched][:, None].astype(np.float32) * (opacity / 255.0)
+    points = np.split(fixed(every - (x0, y0)), np.cumsum([len(p) for p in polygons[:-1]]))
+    for polygon in points:  # one by one: fillPoly given several would leave their overlap as a hole
+        cv2.fillPoly(mask, [polygon], 255, cv2.LINE_AA, SHIFT)
+    touched = np.nonzero(mask)  # blend only there: polygons spread over the frame cover little of it
+    alpha = mask[touched][:, None].astype(np.float32) * np.float32(opacity / 255.0)
     region = frame[y0:y1, x0:x1]
     blended = region[touched] * (1.0 - alpha) + np.asarray(color, np.float32) * alpha + 0.5
     region[touched] = blended.astype(np.uint8)

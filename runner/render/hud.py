@@ -19,6 +19,7 @@ from runner.render.disturb import ARROWS, Action
 from runner.render.draw import RGB, SHIFT, fixed
 from runner.render.overlay import REFERENCE_DARK, REFERENCE_LIGHT, Painted
 from runner.render.text import Text
+from runner.render.timeline import Timeline, stack
 
 PANEL = (255, 255, 255)
 BORDER = (170, 170, 170)
@@ -50,6 +51,8 @@ class Hud:
 
     def __init__(self, robots: list[Painted], actions: list[Action], mono: Text, mode: str = "list"):
         self.robots, self.mono, self.mode = robots, mono, mode
+        self._timeline = Timeline([robot.record for robot in robots])
+        self._errors = stack([robot.position_error for robot in robots])
         self.actions = [a for a in actions if a.kind not in ARROWS]
         self.summary = len(robots) > LIST_LIMIT
         names = [r.record.name for r in robots]
@@ -81,9 +84,8 @@ class Hud:
         return f"{line}, {dropped}/{commands} dropped" if action.kind == "link" else line
 
     def draw(self, frame: np.ndarray, t: float) -> None:
-        now = [(robot, _tick(robot, t)) for robot in self.robots]
-        errors = np.array([robot.position_error[k] for robot, k in now])
-        gains = np.array([robot.record.get("controller.g")[k] for robot, k in now])  # NaN without a gain g
+        now = (np.arange(len(self.robots)), self._timeline.last_ticks(t))
+        errors, gains = self._errors[now], self._timeline.stacked("controller.g")[now]  # NaN without a gain g
         worst = int(np.nanargmax(errors)) if np.isfinite(errors).any() else 0
         lines: list[tuple[str, RGB | None]]
         if self.mode == "line":
@@ -130,10 +132,6 @@ def _length(metres: float) -> str:
     if abs(metres) >= 0.00995:  # what would round to "10.0 mm" is shown as "1.0 cm"
         return f"{100.0 * metres:6.1f} cm"
     return f"{1000.0 * metres:6.1f} mm"
-
-
-def _tick(robot: Painted, t: float) -> int:
-    return max(0, int(np.searchsorted(robot.record["t"], t, side="right")) - 1)
 
 
 def _dropped(robot: Painted, action: Action, t: float) -> tuple[int, int]:

@@ -22,11 +22,11 @@ from runner.render.camera import Camera
 from runner.render.disturb import ARROWS, Action
 from runner.render.draw import RGB, SHIFT, arrow, dashes, fill, fixed, ground, polyline, runs
 from runner.render.text import Text
+from runner.render.timeline import Timeline
 from runner.trace.derived import (
     covariance_columns,
     covariance_ellipse,
     has_estimator,
-    interpolate,
     last_tick,
     position_at,
     robot_colors,
@@ -134,6 +134,7 @@ class Overlay:
     def __init__(self, trace: Trace, actions: list[Action], text: Text, thickness: int):
         self.text, self.thickness = text, thickness
         self.robots = painted_robots(trace)
+        self.timeline = Timeline([robot.record for robot in self.robots])
         self._reference_camera: Camera | None = None
         self._reference_lines: tuple = ()
         self.arrows = [a for a in actions if a.kind in ARROWS and a.vector is not None]
@@ -177,10 +178,13 @@ class Overlay:
         for robot in self.robots:
             if robot.covariance is not None:
                 self._ellipse(frame, camera, robot, t, outline=True)
-        for robot in self.robots:
-            self._reference_point(frame, camera, robot, t)
+        references, valid = camera.project(ground(self.timeline.at(t, ("x_ref", "y_ref"))))
+        believed = self.timeline.at(t, ("x_est", "y_est", "theta_est"))
+        for robot, reference, seen, pose in zip(self.robots, references, valid, believed, strict=True):
+            if seen:
+                self._reference_point(frame, reference, robot)
             if robot.believed is not None:
-                self._believed_pose(frame, camera, robot, t)
+                self._believed_pose(frame, camera, robot, pose)
         for action in self.arrows:
             if action.acts(t):
                 self._arrow(frame, camera, action, t)
@@ -215,18 +219,15 @@ class Overlay:
         for colour, width in ((REFERENCE_LIGHT, 3), (robot.dark, 1)):
             cv2.polylines(frame, [fixed(pixels)], True, colour, width, cv2.LINE_AA, SHIFT)
 
-    def _reference_point(self, frame: np.ndarray, camera: Camera, robot: Painted, t: float) -> None:
-        """A dot in the robot's colour, ringed white and dark, where its reference is at time t."""
-        (pixel,), valid = camera.project(ground(position_at(robot.record, t, "x_ref", "y_ref")))
-        if not valid[0]:
-            return
+    def _reference_point(self, frame: np.ndarray, pixel: np.ndarray, robot: Painted) -> None:
+        """A dot in the robot's colour, ringed white and dark, at the `pixel` of its reference now."""
         centre, r = tuple(int(c) for c in fixed(pixel[None])[0]), self.thickness + 0.5
         for colour, radius in ((REFERENCE_DARK, r + 2.5), (REFERENCE_LIGHT, r + 1.5), (robot.color, r)):
             cv2.circle(frame, centre, int(radius * (1 << SHIFT)), colour, cv2.FILLED, cv2.LINE_AA, SHIFT)
 
-    def _believed_pose(self, frame: np.ndarray, camera: Camera, robot: Painted, t: float) -> None:
-        """A chevron (open arrowhead) at the believed pose, pointing along the believed heading."""
-        x, y, theta = interpolate(robot.record, t, ("x_est", "y_est", "theta_est"))
+    def _believed_pose(self, frame: np.ndarray, camera: Camera, robot: Painted, pose: np.ndarray) -> None:
+        """A chevron (open arrowhead) at the believed `pose` (x, y, theta), pointing along its heading."""
+        x, y, theta = pose
         along, across = np.array([np.cos(theta), np.sin(theta)]), np.array([-np.sin(theta), np.cos(theta)])
         size = 0.12  # m
         tip = np.array([x, y]) + along * size

@@ -143,29 +143,38 @@ def robot_polyhedra(body: int, client: int) -> Polyhedra:
 
 @dataclass(frozen=True)
 class _Table:
-    """The faces of several robots' Polyhedra side by side, grouped by corner count: per group the
-    corner indices (F, n) into the robots' concatenated corners, and per face its robot (position in
-    the drawn list), outward normal (F, 3) and colour (F, 3)."""
+    """Several robots' Polyhedra side by side, corner indices into their concatenated corners: the
+    faces grouped by corner count (per group (F, n) indices, and per face its robot, its position in
+    the drawn list, its outward normal (F, 3) and colour (F, 3)); the pieces' corners (pieces, most),
+    padded by repeating a corner, and each piece's robot."""
 
     corners: list[np.ndarray]
     owner: list[np.ndarray]
     normals: list[np.ndarray]
     colors: list[np.ndarray]
+    pieces: np.ndarray
+    piece_owner: np.ndarray
 
 
 def _table(shapes: list[Polyhedra]) -> _Table:
     groups: dict[int, list[tuple[np.ndarray, int, np.ndarray, np.ndarray]]] = {}
+    pieces, piece_owner = [], []
     offset = 0
     for k, shape in enumerate(shapes):
         for face, normal, color in zip(shape.faces, shape.normals, shape.colors, strict=True):
             groups.setdefault(len(face), []).append((face + offset, k, normal, color))
+        pieces += [np.arange(piece.start, piece.stop) + offset for piece in shape.pieces]
+        piece_owner += [k] * len(shape.pieces)
         offset += len(shape.points)
+    most = max(len(p) for p in pieces)
     rows = list(groups.values())
     return _Table(
         [np.array([f for f, _, _, _ in g]) for g in rows],
         [np.array([k for _, k, _, _ in g]) for g in rows],
         [np.array([n for _, _, n, _ in g]) for g in rows],
         [np.array([c for _, _, _, c in g]) for g in rows],
+        np.array([np.pad(p, (0, most - len(p)), mode="edge") for p in pieces]),
+        np.array(piece_owner),
     )
 
 
@@ -189,59 +198,53 @@ class Sprites:
         if key not in self._tables:
             self._tables = {key: _table(shapes)}  # the same robots, frame after frame
         table = self._tables[key]
-        positions = np.array([poses[i][0] for i in which], dtype=float)
         rotations = _rotation(np.array([poses[i][1] for i in which], dtype=float))
         sizes = [len(s.points) for s in shapes]
         owner = np.repeat(np.arange(len(which)), sizes)
         local = np.concatenate([s.points for s in shapes])
-        world = np.einsum("nij,nj->ni", rotations[owner], local) + positions[owner]
+        world = np.einsum("nij,nj->ni", rotations[owner], local)
+        world += np.array([poses[i][0] for i in which], dtype=float)[owner]
         pixels, in_front = camera.project(world)
         depth = -(np.column_stack([world, np.ones(len(world))]) @ camera.view[2])  # distance ahead, m
         starts = np.concatenate([[0], np.cumsum(sizes)])
-        robot_depth = np.add.reduceat(depth, starts[:-1]) / sizes
         seen = np.logical_and.reduceat(in_front, starts[:-1])
         rank = np.empty(len(which), int)
-        rank[np.argsort(-robot_depth, kind="stable")] = np.arange(len(which))  # far first
+        rank[np.argsort(-np.add.reduceat(depth, starts[:-1]) / sizes, kind="stable")] = np.arange(len(which))
         points = fixed(pixels)
-        faces = []  # (rank, -depth, group, row) of every face drawn
+        drawn = []  # per group: its faces turned to the camera (indices), their robots' rank, depth
         for g, corners in enumerate(table.corners):
             u, v = pixels[corners, 0], pixels[corners, 1]
             area = 0.5 * ((u * np.roll(v, -1, axis=1)).sum(axis=1) - (v * np.roll(u, -1, axis=1)).sum(axis=1))
-            facing = (area < -LEAST_FACE) & seen[table.owner[g]]  # anticlockwise from outside: clockwise
-            rows = np.flatnonzero(facing)  # with rows downwards
-            faces.append(
-                (rank[table.owner[g][rows]], -depth[corners[rows]].mean(axis=1), np.full(len(rows), g), rows)
-            )
-        order_rank, order_depth, group, row = (np.concatenate(c) for c in zip(*faces, strict=True))
-        order = np.lexsort((order_depth, order_rank))
-        colors = [
-            self._shaded(rotations[o], n, c)
-            for o, n, c in zip(table.owner, table.normals, table.colors, strict=True)
-        ]
-        polygons = [points[c] for c in table.corners]
-        ring = _ring(max(1.0, self.outline_width * camera.height / 480))
+            rows = np.flatnonzero((area < -LEAST_FACE) & seen[table.owner[g]])  # anticlockwise from
+            robots = table.owner[g][rows]  # outside shows clockwise with rows downwards
+            color = self._shaded(rotations[robots], table.normals[g][rows], table.colors[g][rows])
+            polygons = list(points[corners[rows]])
+            drawn.append((rank[robots], -depth[corners[rows]].mean(axis=1), robots, polygons, color))
+        ranks, depths, robots = (np.concatenate([d[i] for d in drawn]) for i in range(3))
+        polygons = [p for d in drawn for p in d[3]]
+        colors = [c for d in drawn for c in d[4]]
+        outlines = self._outlines(pixels, table, camera.height)
+        robot_pieces = [np.flatnonzero(table.piece_owner == k) for k in range(len(which))]
         outlined = -1
-        for i in order:
-            g, r = group[i], row[i]
-            k = table.owner[g][r]
-            if rank[k] != outlined:  # a robot's first face: its outline first, over what is farther
-                outlined = rank[k]
-                for piece in shapes[k].pieces:
-                    grown = points[starts[k] + piece.start : starts[k] + piece.stop, None, :] + ring
-                    cv2.fillConvexPoly(
-                        frame, cv2.convexHull(grown.reshape(-1, 2)), self.outline, cv2.LINE_AA, SHIFT
-                    )
-            cv2.fillConvexPoly(frame, polygons[g][r], colors[g][r], cv2.LINE_AA, SHIFT)
+        for i in np.lexsort((depths, ranks)):
+            if robots[i] != outlined:  # a robot's first face: its outline first, over what is farther
+                outlined = robots[i]
+                for piece in robot_pieces[outlined]:
+                    cv2.fillConvexPoly(frame, outlines[piece], self.outline, cv2.LINE_AA, SHIFT)
+            cv2.fillConvexPoly(frame, polygons[i], colors[i], cv2.LINE_AA, SHIFT)
+
+    def _outlines(self, pixels: np.ndarray, table: _Table, height: int, directions: int = 12) -> np.ndarray:
+        """Each piece's silhouette grown by the outline width, as fixed-point convex polygons
+        (pieces, directions, 2): its support points in `directions` directions, pushed out along them."""
+        angle = 2.0 * np.pi * np.arange(directions) / directions
+        unit = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+        corners = pixels[table.pieces]  # (pieces, most, 2)
+        extreme = np.argmax(corners @ unit.T, axis=1)  # (pieces, directions)
+        support = np.take_along_axis(corners, extreme[:, :, None], axis=1)
+        return fixed(support + max(1.0, self.outline_width * height / 480) * unit)
 
     def _shaded(self, rotations: np.ndarray, normals: np.ndarray, colors: np.ndarray) -> list:
         """Faces' colours (F, 3) lit as the renderer lights them, their normals (F, 3) turned by
         `rotations` (F, 3, 3): ambient plus diffuse, no specular."""
         facing_light = np.clip(np.einsum("fij,fj->fi", rotations, normals) @ self.light, 0.0, None)
         return np.clip(colors * (self.ambient + self.diffuse * facing_light)[:, None], 0.0, 255.0).tolist()
-
-
-def _ring(radius: float, count: int = 8) -> np.ndarray:
-    """Fixed-point offsets (count, 2) on a circle of `radius` px: a convex piece's corners moved by
-    each of them span the piece grown by its outline."""
-    angle = 2.0 * np.pi * np.arange(count) / count
-    return np.round(radius * (1 << SHIFT) * np.stack([np.cos(angle), np.sin(angle)], axis=1)).astype(np.int32)

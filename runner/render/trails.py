@@ -16,6 +16,7 @@ drove, on the path: the first one's trail is solid, each other's dashed in a pat
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -23,7 +24,7 @@ import numpy as np
 from runner.render.camera import Camera
 from runner.render.draw import SHIFT, dashes, fixed, ground
 from runner.render.overlay import Painted
-from runner.trace.derived import last_tick, position_at
+from runner.render.timeline import Timeline
 
 #: Control ticks per chunk of trail.
 CHUNK = 20
@@ -37,24 +38,43 @@ def _length(pixels: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pixels, axis=0), axis=1))])
 
 
-class _Projected:
-    """One robot's trails in one camera's pixels, true and believed (ticks, 2), each with its arc
-    length (ticks,) px, so a dash pattern runs on across chunks."""
+@dataclass(frozen=True)
+class _Line:
+    """One trail in one camera's pixels (ticks, 2), in OpenCV's fixed point too, with its arc length
+    (ticks,) px, so a dash pattern runs on across chunks."""
 
-    def __init__(self, robot: Painted, camera: Camera):
-        self.truth, _ = camera.project(robot.truth)
-        self.truth_length = _length(self.truth)
-        self.believed = self.length = None
-        if robot.believed is not None:
-            self.believed, _ = camera.project(robot.believed)
-            self.length = _length(self.believed)
+    pixels: np.ndarray
+    points: np.ndarray
+    length: np.ndarray
+
+    @classmethod
+    def of(cls, camera: Camera, ground_points: np.ndarray) -> _Line:
+        pixels, _ = camera.project(ground_points)
+        return cls(pixels, fixed(pixels), _length(pixels))
+
+    def pieces(self, a: int, b: int, end: tuple[np.ndarray, np.ndarray] | None, dash: tuple | None) -> list:
+        """Ticks a..b (inclusive), then on to `end` (its pixel and fixed point, when given), as
+        fixed-point polylines: the whole, or its dashes by `dash` (on, off px)."""
+        if dash is None:
+            line = (
+                self.points[a : b + 1]
+                if end is None
+                else np.concatenate([self.points[a : b + 1], end[1][None]])
+            )
+            return [line] if len(line) >= 2 else []
+        pixels = (
+            self.pixels[a : b + 1] if end is None else np.concatenate([self.pixels[a : b + 1], end[0][None]])
+        )
+        return [fixed(p) for p in dashes(pixels, dash[0], dash[1], phase=self.length[a]) if len(p) >= 2]
 
 
 class Trails:
-    """Canvases of floor + trails for the frames of one video."""
+    """Canvases of floor + trails for the frames of one video (`timeline`: the robots' records, shared
+    with the other layers of a frame; by default a Timeline of their own)."""
 
-    def __init__(self, robots: list[Painted], thickness: int):
+    def __init__(self, robots: list[Painted], thickness: int, timeline: Timeline | None = None):
         self.robots, self.thickness = robots, thickness
+        self.timeline = timeline or Timeline([robot.record for robot in robots])
         self.dash = (4.0 * thickness, 3.0 * thickness)
         patterns = [None] + [tuple(thickness * d for d in dash) for dash in SHARED_DASHES]
         self.truth_dash = [patterns[0 if r.sharing == 0 else 1 + (r.sharing - 1) % 3] for r in robots]
@@ -62,50 +82,53 @@ class Trails:
         self._floor_key: object = None
         self._canvas: np.ndarray | None = None
         self._chunks = 0
-        self._projected: list[_Projected] = []
+        self._lines: list[tuple[_Line, _Line | None]] = []  # each robot's true and believed trail
 
     def image(
         self, floor: Callable[[Camera], np.ndarray], camera: Camera, t: float, floor_key: object = None
     ) -> np.ndarray:
         """The floor with every trail up to time t (s): RGB (height, width, 3) uint8, a fresh array.
         `floor_key` names what the floor's picture depends on besides the camera."""
-        ticks = min(last_tick(r.record["t"], t) for r in self.robots)
-        complete = ticks // CHUNK
+        last = self.timeline.last_ticks(t)
+        complete = int(last.min()) // CHUNK
         if camera is not self._camera or floor_key != self._floor_key or complete < self._chunks:
             self._camera, self._canvas, self._chunks = camera, floor(camera), 0
             self._floor_key = floor_key
-            self._projected = [_Projected(r, camera) for r in self.robots]
+            self._lines = [
+                (_Line.of(camera, r.truth), None if r.believed is None else _Line.of(camera, r.believed))
+                for r in self.robots
+            ]
         for chunk in range(self._chunks, complete):
-            for i, projected in enumerate(self._projected):
-                self._draw(self._canvas, i, projected, chunk * CHUNK, (chunk + 1) * CHUNK, None)
+            self._draw(self._canvas, [(chunk * CHUNK, (chunk + 1) * CHUNK)] * len(self.robots), None)
         self._chunks = complete
         assert self._canvas is not None  # drawn above on the first frame
         image = self._canvas.copy()
-        for i, (robot, projected) in enumerate(zip(self.robots, self._projected, strict=True)):
-            self._draw(image, i, projected, complete * CHUNK, last_tick(robot.record["t"], t), t)
+        ends = []
+        for columns in (("x", "y"), ("x_est", "y_est")):
+            pixels = camera.project(ground(self.timeline.at(t, columns)))[0]
+            ends.append(list(zip(pixels, fixed(pixels), strict=True)))
+        self._draw(image, [(complete * CHUNK, int(k)) for k in last], ends)
         return image
 
-    def _draw(self, image, i: int, projected: _Projected, a: int, b: int, t: float | None) -> None:
-        """Ticks a..b of robot i's trails (inclusive), then, when t is given, on to its pose at t."""
-        robot, camera = self.robots[i], self._camera
-        assert camera is not None  # set on the first frame
-        truth = projected.truth[a : b + 1]
-        if t is not None:
-            (now,), _ = camera.project(ground(position_at(robot.record, t)))
-            truth = np.concatenate([truth, now[None]])
-        self._line(image, truth, robot.color, self.truth_dash[i], projected.truth_length[a])
-        if projected.believed is None:
-            return
-        assert projected.length is not None  # measured with the believed trail
-        believed = projected.believed[a : b + 1]
-        if t is not None:
-            (now,), _ = camera.project(ground(position_at(robot.record, t, "x_est", "y_est")))
-            believed = np.concatenate([believed, now[None]])
-        self._line(image, believed, robot.dark, self.dash, projected.length[a])
-
-    def _line(self, image, pixels: np.ndarray, color, dash: tuple | None, phase: float) -> None:
-        """A polyline, solid or dashed by `dash` (on, off, ... px) from `phase` px into the pattern."""
-        pieces = [pixels] if dash is None else dashes(pixels, dash[0], dash[1], phase=phase)
-        lines = [fixed(p) for p in pieces if len(p) >= 2]
-        if lines:
-            cv2.polylines(image, lines, False, color, self.thickness, cv2.LINE_AA, SHIFT)
+    def _draw(self, image, ticks: list[tuple[int, int]], ends: list[list] | None) -> None:
+        """Ticks a..b (inclusive) of each robot's trails, one (a, b) per robot, then, with `ends` (the
+        true and the believed positions at the frame's time: for each robot its pixel and fixed point),
+        on to them. Consecutive lines of one colour are drawn by one OpenCV call."""
+        batches: list[tuple[tuple, list[np.ndarray]]] = []
+        for i, (robot, (truth, believed), (a, b)) in enumerate(
+            zip(self.robots, self._lines, ticks, strict=True)
+        ):
+            lines = [
+                (robot.color, truth.pieces(a, b, None if ends is None else ends[0][i], self.truth_dash[i]))
+            ]
+            if believed is not None:
+                lines.append(
+                    (robot.dark, believed.pieces(a, b, None if ends is None else ends[1][i], self.dash))
+                )
+            for color, pieces in lines:
+                if batches and batches[-1][0] == color:
+                    batches[-1][1].extend(pieces)
+                elif pieces:
+                    batches.append((color, pieces))
+        for color, pieces in batches:
+            cv2.polylines(image, pieces, False, color, self.thickness, cv2.LINE_AA, SHIFT)
