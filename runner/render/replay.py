@@ -26,7 +26,7 @@ from runner.core.geometry import Pose
 from runner.render.camera import Camera, crop
 from runner.render.draw import fill_all
 from runner.render.quiet import quiet
-from runner.render.sprites import Sprites, robot_polyhedra
+from runner.render.sprites import Polyhedra, Sprites, robot_polyhedra
 from runner.sim.bullet import pybullet
 from runner.sim.world import World, robot_model_of
 
@@ -58,7 +58,7 @@ LIGHT = {
 }
 
 
-def _require_urdf(robot: dict) -> None:
+def require_urdf(robot: dict) -> None:
     """The robot's URDF file (a loaded results folder names its own copy in robots/) must exist."""
     if not Path(robot["urdf"]).is_file():
         raise FileNotFoundError(f"{robot['urdf']}: no such file (the robot model of this trace)")
@@ -79,14 +79,17 @@ class ReplayScene:
             self._robots = []
             packages = scenario.get("packages") or {}
             for spec in scenario["robots"]:
-                _require_urdf(spec)
+                require_urdf(spec)
                 robot = self.world.add_robot(robot_model_of(spec, packages), Pose(0.0, 0.0, 0.0))
                 self._paint(robot.body, spec.get("color"))
                 self._robots.append(robot)
             self.reach = [self._reach(robot.body) for robot in self._robots]
-            self.sprites = Sprites(
-                [self._polyhedra(robot) for robot in self._robots], LIGHT, OUTLINE, OUTLINE_WIDTH
-            )
+            made: dict[tuple, Polyhedra] = {}  # a fleet is mostly copies of one model in one colour
+            shapes = [
+                self._polyhedra(robot, spec, made)
+                for robot, spec in zip(self._robots, scenario["robots"], strict=True)
+            ]
+            self.sprites = Sprites(shapes, LIGHT, OUTLINE, OUTLINE_WIDTH)
         except BaseException:
             self.close()
             raise
@@ -95,10 +98,15 @@ class ReplayScene:
         self._wheels: list[np.ndarray | None] = [None] * len(self._robots)
         self._teleported = False
 
-    def _polyhedra(self, robot):
-        """The robot's sprite, its axle frame posed at the origin for it."""
-        robot.set_base_state((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
-        return robot_polyhedra(robot.body, self.client)
+    def _polyhedra(self, robot, spec: dict, made: dict[tuple, Polyhedra]) -> Polyhedra:
+        """The robot's sprite, its axle frame posed at the origin for it; the one in `made` of a robot
+        of the same model file with the same visual shapes, if any (then kept there)."""
+        shapes = pybullet.getVisualShapeData(robot.body, physicsClientId=self.client)
+        key = (str(spec["urdf"]), tuple(shape[1:] for shape in shapes))
+        if key not in made:
+            robot.set_base_state((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+            made[key] = robot_polyhedra(robot.body, self.client)
+        return made[key]
 
     def _paint(self, body: int, color) -> None:
         """Tint the bright visual shapes of `body` (the chassis) `color`; none glints (no specular)."""

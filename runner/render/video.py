@@ -32,7 +32,7 @@ from runner.render.disturb import zones
 from runner.render.endcard import END_CARD_SECONDS, draw_end_card
 from runner.render.ffmpeg import GifWriter, H264Writer, concat
 from runner.render.floor import outline
-from runner.render.replay import ReplayScene
+from runner.render.replay import ReplayScene, require_urdf
 from runner.render.text import Text
 from runner.results import ended_early, simulated_time, write_atomically
 from runner.scenario.video_config import VideoConfig
@@ -75,7 +75,7 @@ def render_video(
     """
     start = time.perf_counter()
     out_path = Path(out_path)
-    video_camera(trace, config)  # fail early on a bad configuration, before any process starts
+    _check(trace, config)  # fail early on a bad configuration, before any process starts
     simulated, card = _timeline(trace, config.fps)
     total = simulated + card
     step = max(1, round(SEGMENT_SECONDS * config.fps))
@@ -221,6 +221,17 @@ def _thinned(points: np.ndarray, most: int = 4000) -> np.ndarray:
     return points[:: max(1, len(points) // most)]
 
 
+def _check(trace: Trace, config: VideoConfig) -> None:
+    """Raise what making the video would, without loading the robots: a robot without any tick, a
+    followed robot that is not there, a robot model file that is missing."""
+    if not trace.robots or any(len(robot.data) == 0 for robot in trace.robots):
+        raise VideoError("the trace has a robot without any recorded tick")
+    if config.camera == "follow":
+        _followed(trace, config.follow)
+    for spec in trace.scenario["robots"]:
+        require_urdf(spec)
+
+
 def video_camera(trace: Trace, config: VideoConfig) -> Callable[[float], Camera]:
     """The camera of `trace`'s video for each instant t (s), as `render_video` frames it."""
     with ReplayScene(trace.scenario) as scene:
@@ -233,8 +244,7 @@ def _camera_for(
     """The camera for each instant t (s) of the video. The overview and top cameras frame every path,
     trail and event, and every robot whole at every recorded pose (`reach`: each robot's horizontal
     radius and height, m), in the rows the panels leave."""
-    if not trace.robots or any(len(robot.data) == 0 for robot in trace.robots):
-        raise VideoError("the trace has a robot without any recorded tick")
+    _check(trace, config)
     width, height = config.size
     if config.camera == "follow":
         robot = _followed(trace, config.follow)
@@ -255,26 +265,35 @@ def _camera_for(
     return lambda t: camera
 
 
-def _pictures(trace: Trace, config: VideoConfig, scene: ReplayScene, times: Iterable[float | None]):
-    """The frame at each simulated time t (s) of `times`, None for the end card of a run that ended
-    early: RGB (height, width, 3) uint8, one after another."""
-    width, height = config.size
-    camera_at = _camera_for(trace, config, scene.reach)
-    plan = config.camera == "top"
-    composer = Composer(trace, scene, width, height, _box(trace), inset=config.inset, plan=plan)
-    card: np.ndarray | None = None
-    for t in times:
+class _Frames:
+    """The frames of `trace`'s video at any simulated time, made in one process with `scene`: one
+    camera and one Composer for every segment it renders (the Composer keeps its trails and floor
+    for a camera that does not move, and redraws them when time goes back)."""
+
+    def __init__(self, trace: Trace, config: VideoConfig, scene: ReplayScene):
+        self.trace, self.size = trace, config.size
+        self.camera_at = _camera_for(trace, config, scene.reach)
+        width, height = config.size
+        self.composer = Composer(
+            trace, scene, width, height, _box(trace), inset=config.inset, plan=config.camera == "top"
+        )
+        self._card: np.ndarray | None = None
+
+    def __call__(self, t: float | None) -> np.ndarray:
+        """The frame at simulated time t (s), or for None the end card of a run that ended early: RGB
+        (height, width, 3) uint8."""
         if t is not None:
-            yield composer.frame(camera_at(t), t)
-            continue
-        if card is None:
-            ended = ended_early(trace)
-            assert ended is not None and trace.failure is not None  # times hold None only then
+            return self.composer.frame(self.camera_at(t), t)
+        if self._card is None:
+            ended = ended_early(self.trace)
+            assert ended is not None and self.trace.failure is not None  # asked only then
             end, word = ended
-            card = composer.frame(camera_at(end), end)
-            text = Text(cap_height(height) * 1.3), Text(cap_height(height))
-            draw_end_card(card, f"{word} at {end:.2f} s", trace.failure, *text)
-        yield card
+            card = self.composer.frame(self.camera_at(end), end)
+            height = self.size[1]
+            draw_end_card(card, f"{word} at {end:.2f} s", self.trace.failure, Text(cap_height(height) * 1.3),
+                          Text(cap_height(height)))  # fmt: skip
+            self._card = card
+        return self._card
 
 
 def _render_segments(
@@ -288,13 +307,14 @@ def _render_segments(
     simulated, _ = _timeline(trace, config.fps)
     finishing: H264Writer | None = None
     with ReplayScene(trace.scenario) as scene:
+        frames_at = _Frames(trace, config, scene)
         try:
             for frames, path in segments:
                 writer = H264Writer(path, width, height, config.fps, faststart=False)
                 times = (index / config.fps if index < simulated else None for index in frames)
                 try:
-                    for picture in _pictures(trace, config, scene, times):
-                        writer.write(picture)
+                    for t in times:
+                        writer.write(frames_at(t))
                         frame_done()
                 except BaseException:
                     writer.kill()
@@ -321,7 +341,7 @@ def render_gif(
     `size`, `fps`, `speed` (simulated s per s shown) and `wall_time_s`."""
     start = time.perf_counter()
     out_path = Path(out_path)
-    video_camera(trace, config)  # fail early on a bad configuration
+    _check(trace, config)  # fail early on a bad configuration
     end = simulated_time(trace, float(trace.scenario["duration"]))
     speed = max(1.0, end / GIF_SECONDS)
     times: list[float | None] = [i * speed / GIF_FPS for i in range(frame_count(end / speed, GIF_FPS))]
@@ -330,8 +350,9 @@ def render_gif(
 
     def write(path: Path) -> None:
         with ReplayScene(trace.scenario) as scene, GifWriter(path, *config.size, GIF_FPS) as writer:
-            for picture in _pictures(trace, config, scene, times):
-                writer.write(picture)
+            frames_at = _Frames(trace, config, scene)
+            for t in times:
+                writer.write(frames_at(t))
                 counter.frame_done()
 
     out_path.parent.mkdir(parents=True, exist_ok=True)
