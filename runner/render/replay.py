@@ -16,6 +16,7 @@ would go through every body of the scene for every window).
 
 from __future__ import annotations
 
+import collections
 import itertools
 from pathlib import Path
 
@@ -76,18 +77,18 @@ class ReplayScene:
             self.world = World(scenario.get("physics_hz", 240.0), ground=False)
         self.client = self.world.client
         try:
-            self._robots = []
+            self._robots, colors = [], []
             packages = scenario.get("packages") or {}
             for spec in scenario["robots"]:
                 require_urdf(spec)
                 robot = self.world.add_robot(robot_model_of(spec, packages), Pose(0.0, 0.0, 0.0))
-                self._paint(robot.body, spec.get("color"))
+                colors.append(self._paint(robot.body, spec.get("color")))
                 self._robots.append(robot)
             self.reach = [self._reach(robot.body) for robot in self._robots]
             made: dict[tuple, Polyhedra] = {}  # a fleet is mostly copies of one model in one colour
             shapes = [
-                self._polyhedra(robot, spec, made)
-                for robot, spec in zip(self._robots, scenario["robots"], strict=True)
+                self._polyhedra(robot, spec, painted, made)
+                for robot, spec, painted in zip(self._robots, scenario["robots"], colors, strict=True)
             ]
             self.sprites = Sprites(shapes, LIGHT, OUTLINE, OUTLINE_WIDTH)
         except BaseException:
@@ -98,24 +99,32 @@ class ReplayScene:
         self._wheels: list[np.ndarray | None] = [None] * len(self._robots)
         self._teleported = False
 
-    def _polyhedra(self, robot, spec: dict, made: dict[tuple, Polyhedra]) -> Polyhedra:
-        """The robot's sprite, its axle frame posed at the origin for it; the one in `made` of a robot
-        of the same model file with the same visual shapes, if any (then kept there)."""
-        shapes = pybullet.getVisualShapeData(robot.body, physicsClientId=self.client)
-        key = (str(spec["urdf"]), tuple(shape[1:] for shape in shapes))
+    def _polyhedra(self, robot, spec: dict, colors: list[tuple], made: dict[tuple, Polyhedra]) -> Polyhedra:
+        """The robot's sprite in its visual shapes' `colors`, its axle frame posed at the origin for it;
+        the one in `made` of a robot of the same model file and colours, if any (then kept there)."""
+        key = (str(spec["urdf"]), tuple(colors))
         if key not in made:
             robot.set_base_state((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
-            made[key] = robot_polyhedra(robot.body, self.client)
+            made[key] = robot_polyhedra(robot.body, self.client, colors)
         return made[key]
 
-    def _paint(self, body: int, color) -> None:
-        """Tint the bright visual shapes of `body` (the chassis) `color`; none glints (no specular)."""
+    def _paint(self, body: int, color) -> list[tuple]:
+        """Tint the bright visual shapes of `body`'s base (the chassis) `color`, one by one (the dark
+        ones, a nose, keep theirs); none glints (no specular). Returns each visual shape's RGBA as
+        painted, in getVisualShapeData's order (which reports a link's last tint for all its shapes)."""
+        painted, counted = [], collections.Counter()
         for shape in pybullet.getVisualShapeData(body, physicsClientId=self.client):
-            link, rgba = shape[1], shape[7]
+            link, rgba = shape[1], tuple(shape[7])
             change = {"specularColor": [0.0, 0.0, 0.0]}
             if color is not None and link == -1 and sum(rgba[:3]) / 3.0 >= TINTED_ABOVE:
-                change["rgbaColor"] = [*map(float, color), 1.0]
-            pybullet.changeVisualShape(body, link, physicsClientId=self.client, **change)
+                rgba = (*map(float, color), 1.0)
+                change["rgbaColor"] = list(rgba)
+            pybullet.changeVisualShape(
+                body, link, shapeIndex=counted[link], physicsClientId=self.client, **change
+            )
+            counted[link] += 1
+            painted.append(rgba)
+        return painted
 
     def _reach(self, body: int) -> tuple[float, float]:
         """(horizontal radius, height) in m of `body` posed at the origin, around its base."""

@@ -24,19 +24,37 @@ from runner.sim.bullet import pybullet
 SIDES = 8
 #: Faces smaller than this on screen (px²) are not drawn: they would not change a pixel.
 LEAST_FACE = 0.25
+#: Directions (robot frame, towards the eye) for which each robot's painting order is worked out:
+#: spread evenly over the sphere (a Fibonacci lattice); a frame uses the one nearest its own.
+VIEWS = 200
+_GOLDEN = np.pi * (3.0 - np.sqrt(5.0))
+_Z = 1.0 - 2.0 * (np.arange(VIEWS) + 0.5) / VIEWS
+DIRECTIONS = np.stack(
+    [
+        np.sqrt(1 - _Z**2) * np.cos(_GOLDEN * np.arange(VIEWS)),
+        np.sqrt(1 - _Z**2) * np.sin(_GOLDEN * np.arange(VIEWS)),
+        _Z,
+    ],
+    axis=1,
+)
+#: How far (m) a corner may lie on the wrong side of a face's plane and still count as beyond it.
+TOUCHING = 1e-6
 
 
 @dataclass(frozen=True)
 class Polyhedra:
     """The convex pieces of one robot in its axle frame: corners (P, 3) m, the corners of each piece;
     faces as lists of corner indices, anticlockwise seen from outside; each face's outward normal
-    (F, 3) and RGB colour (F, 3)."""
+    (F, 3), RGB colour (F, 3) and piece (F,); and for each of VIEWS the order (pieces,) to paint the
+    pieces in, seen from there (a piece's faces turned to the eye never overlap one another)."""
 
     points: np.ndarray
     pieces: list[slice]
     faces: list[np.ndarray]
     normals: np.ndarray
     colors: np.ndarray
+    face_piece: np.ndarray
+    orders: np.ndarray
 
 
 def _transform(position, orientation, points: np.ndarray) -> np.ndarray:
@@ -105,12 +123,14 @@ def _link_frame(body: int, link: int, client: int):
     return pybullet.multiplyTransforms(*com, *pybullet.invertTransform(*inertial))
 
 
-def robot_polyhedra(body: int, client: int) -> Polyhedra:
-    """The visual shapes of `body`, as posed now (its axle frame at the world origin), as Polyhedra."""
-    points, pieces, faces, normals, colors = [], [], [], [], []
+def robot_polyhedra(body: int, client: int, painted: list[tuple]) -> Polyhedra:
+    """The visual shapes of `body`, as posed now (its axle frame at the world origin), as Polyhedra;
+    `painted`: each shape's RGBA as painted (PyBullet reports one per link)."""
+    points, pieces, faces, normals, colors, face_piece = [], [], [], [], [], []
     count = 0
-    for shape in pybullet.getVisualShapeData(body, physicsClientId=client):
-        link, kind, dimensions, local_position, local_orientation, rgba = shape[1:4] + shape[5:8]
+    shapes = pybullet.getVisualShapeData(body, physicsClientId=client)
+    for shape, rgba in zip(shapes, painted, strict=True):
+        link, kind, dimensions, local_position, local_orientation = shape[1:4] + shape[5:7]
         if rgba[3] <= 0.0:
             continue
         made = _shape(kind, dimensions)
@@ -135,46 +155,93 @@ def robot_polyhedra(body: int, client: int) -> Polyhedra:
             faces.append(polygon + count)
             normals.append(normal)
             colors.append(255.0 * np.asarray(rgba[:3]))
+            face_piece.append(len(pieces))
         points.append(corners)
         pieces.append(slice(count, count + len(corners)))
         count += len(corners)
-    return Polyhedra(np.concatenate(points), pieces, faces, np.array(normals), np.array(colors))
+    corners, face_piece = np.concatenate(points), np.array(face_piece)
+    orders = _orders(corners, pieces, faces, np.array(normals), face_piece)
+    return Polyhedra(corners, pieces, faces, np.array(normals), np.array(colors), face_piece, orders)
+
+
+def _beyond(corners: np.ndarray, pieces: list[slice], faces, normals, face_piece, a: int, b: int):
+    """The outward normal of a face of piece `a` whose plane has all of piece `b` on its outer side
+    (so from that side b hides a, never the other way), or None."""
+    for face in np.flatnonzero(face_piece == a):
+        normal = normals[face]
+        if (corners[pieces[b]] @ normal >= corners[faces[face][0]] @ normal - TOUCHING).all():
+            return normal
+    return None
+
+
+def _orders(corners: np.ndarray, pieces: list[slice], faces, normals, face_piece) -> np.ndarray:
+    """For each of DIRECTIONS, the pieces' painting ranks (pieces,): a piece beyond a face plane of
+    another is painted after it when the eye is on that side, before it when not; pieces without such
+    a plane between them (touching ones inside each other) far to near by their centres."""
+    count = len(pieces)
+    planes = {}  # (a, b): normal n such that, seen from where n points, b is in front of a
+    for a in range(count):
+        for b in range(count):
+            if a != b:
+                normal = _beyond(corners, pieces, faces, normals, face_piece, a, b)
+                if normal is not None:
+                    planes[a, b] = normal
+    centres = np.array([corners[piece].mean(axis=0) for piece in pieces])
+    ranks = np.zeros((VIEWS, count), int)
+    for view, direction in enumerate(DIRECTIONS):
+        before = {k: set() for k in range(count)}  # pieces to paint before k
+        for (a, b), normal in planes.items():
+            first, second = (a, b) if normal @ direction > 0.0 else (b, a)
+            before[second].add(first)
+        nearness = centres @ direction
+        left, order = set(range(count)), []
+        while left:
+            free = [k for k in left if not (before[k] & left)] or list(left)  # a cycle: by depth alone
+            chosen = min(free, key=lambda k: nearness[k])
+            order.append(chosen)
+            left.remove(chosen)
+        ranks[view, order] = np.arange(count)
+    return ranks
 
 
 @dataclass(frozen=True)
 class _Table:
     """Several robots' Polyhedra side by side, corner indices into their concatenated corners: the
-    faces grouped by corner count (per group (F, n) indices, and per face its robot, its position in
-    the drawn list, its outward normal (F, 3) and colour (F, 3)); the pieces' corners (pieces, most),
-    padded by repeating a corner, and each piece's robot."""
+    faces grouped by corner count (per group (F, n) indices, and per face its robot (its position in
+    the drawn list), outward normal (F, 3), colour (F, 3) and piece (its index in its robot)); the
+    pieces' corners (pieces, most), padded by repeating a corner, and each piece's robot; and each
+    robot's painting orders (robots, VIEWS, most pieces)."""
 
     corners: list[np.ndarray]
     owner: list[np.ndarray]
     normals: list[np.ndarray]
     colors: list[np.ndarray]
+    face_piece: list[np.ndarray]
     pieces: np.ndarray
     piece_owner: np.ndarray
+    orders: np.ndarray
 
 
 def _table(shapes: list[Polyhedra]) -> _Table:
-    groups: dict[int, list[tuple[np.ndarray, int, np.ndarray, np.ndarray]]] = {}
+    groups: dict[int, list[tuple[np.ndarray, int, np.ndarray, np.ndarray, int]]] = {}
     pieces, piece_owner = [], []
     offset = 0
     for k, shape in enumerate(shapes):
-        for face, normal, color in zip(shape.faces, shape.normals, shape.colors, strict=True):
-            groups.setdefault(len(face), []).append((face + offset, k, normal, color))
+        for face, normal, color, piece in zip(
+            shape.faces, shape.normals, shape.colors, shape.face_piece, strict=True
+        ):
+            groups.setdefault(len(face), []).append((face + offset, k, normal, color, piece))
         pieces += [np.arange(piece.start, piece.stop) + offset for piece in shape.pieces]
         piece_owner += [k] * len(shape.pieces)
         offset += len(shape.points)
     most = max(len(p) for p in pieces)
+    widest = max(len(shape.pieces) for shape in shapes)
     rows = list(groups.values())
     return _Table(
-        [np.array([f for f, _, _, _ in g]) for g in rows],
-        [np.array([k for _, k, _, _ in g]) for g in rows],
-        [np.array([n for _, _, n, _ in g]) for g in rows],
-        [np.array([c for _, _, _, c in g]) for g in rows],
+        *([np.array([face[i] for face in g]) for g in rows] for i in range(5)),
         np.array([np.pad(p, (0, most - len(p)), mode="edge") for p in pieces]),
         np.array(piece_owner),
+        np.stack([np.pad(shape.orders, ((0, 0), (0, widest - len(shape.pieces)))) for shape in shapes]),
     )
 
 
@@ -210,8 +277,9 @@ class Sprites:
         seen = np.logical_and.reduceat(in_front, starts[:-1])
         rank = np.empty(len(which), int)
         rank[np.argsort(-np.add.reduceat(depth, starts[:-1]) / sizes, kind="stable")] = np.arange(len(which))
+        views = self._views(camera, rotations, world[starts[:-1]])
         points = fixed(pixels)
-        drawn = []  # per group: its faces turned to the camera (indices), their robots' rank, depth
+        drawn = []  # per group: its faces turned to the camera: their robots' rank, their pieces' rank
         for g, corners in enumerate(table.corners):
             u, v = pixels[corners, 0], pixels[corners, 1]
             area = 0.5 * ((u * np.roll(v, -1, axis=1)).sum(axis=1) - (v * np.roll(u, -1, axis=1)).sum(axis=1))
@@ -219,19 +287,32 @@ class Sprites:
             robots = table.owner[g][rows]  # outside shows clockwise with rows downwards
             color = self._shaded(rotations[robots], table.normals[g][rows], table.colors[g][rows])
             polygons = list(points[corners[rows]])
-            drawn.append((rank[robots], -depth[corners[rows]].mean(axis=1), robots, polygons, color))
-        ranks, depths, robots = (np.concatenate([d[i] for d in drawn]) for i in range(3))
+            pieces = table.orders[robots, views[robots], table.face_piece[g][rows]]
+            drawn.append((rank[robots], pieces, robots, polygons, color))
+        ranks, pieces, robots = (np.concatenate([d[i] for d in drawn]) for i in range(3))
         polygons = [p for d in drawn for p in d[3]]
         colors = [c for d in drawn for c in d[4]]
         outlines = self._outlines(pixels, table, camera.height)
         robot_pieces = [np.flatnonzero(table.piece_owner == k) for k in range(len(which))]
         outlined = -1
-        for i in np.lexsort((depths, ranks)):
+        for i in np.lexsort((pieces, ranks)):
             if robots[i] != outlined:  # a robot's first face: its outline first, over what is farther
                 outlined = robots[i]
                 for piece in robot_pieces[outlined]:
                     cv2.fillConvexPoly(frame, outlines[piece], self.outline, cv2.LINE_AA, SHIFT)
             cv2.fillConvexPoly(frame, polygons[i], colors[i], cv2.LINE_AA, SHIFT)
+
+    @staticmethod
+    def _views(camera: Camera, rotations: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """For each robot (its rotation (3, 3) and a point of it (3,)), the index of the one of
+        DIRECTIONS nearest to where the eye is seen from it, in its own frame."""
+        if camera.projection[3, 3] != 0.0:  # a parallel projection: one direction for all
+            towards = np.broadcast_to(camera.view[2, :3], positions.shape)
+        else:
+            eye = -camera.view[:3, :3].T @ camera.view[:3, 3]
+            towards = eye - positions
+        local = np.einsum("nji,nj->ni", rotations, towards)  # R^T v
+        return np.argmax(local @ DIRECTIONS.T, axis=1)
 
     def _outlines(self, pixels: np.ndarray, table: _Table, height: int, directions: int = 12) -> np.ndarray:
         """Each piece's silhouette grown by the outline width, as fixed-point convex polygons
