@@ -6,7 +6,8 @@
    with the same settings. Interleaved repetitions in this one run, for every camera (overview,
    follow, top) at 640x480 and 1280x720; medians and their ratio.
 1b. ms per frame of the overview video of a fleet of 1, 10 and 100 copies of that robot (its
-   recorded run replayed side by side on a grid: rendering, not physics) and each against one robot's.
+   recorded run replayed side by side on a grid, 3 m apart: rendering, not physics; at 10 and 100
+   the robots are small enough to be drawn as sprites) and each against one robot's.
 2. Wall time of the default video of scenarios/circle_drift.yaml (and with jobs=2).
 3. Peak RSS of rendering a 120 s and a 20 s run of scenarios/circle.yaml, each in a fresh process:
    the render process itself, and its largest child (an ffmpeg).
@@ -117,7 +118,7 @@ def compare_with_floor(trace: Trace, config: VideoConfig, repeats: int, folder: 
         cpu["bare renderer"].append((cpu_seconds() - before) / info["frames"] * 1000)
         wall["bare renderer"].append(1000 / floor)
     print(
-        f"{info['frames']} frames at {config.size[0]}x{config.size[1]}, jobs={config.jobs}, "
+        f"{config.camera}: {info['frames']} frames at {config.size[0]}x{config.size[1]}, jobs={config.jobs}, "
         f"bare renderer {renderer}, {repeats} interleaved repetitions:"
     )
     for name in wall:
