@@ -14,6 +14,7 @@ from test_video import synthetic_trace
 
 from runner.render import replay
 from runner.render.camera import OBLIQUE, TOP_DOWN, Rig, plan_view
+from runner.render.compose import Composer
 from runner.render.draw import fill_all
 from runner.render.replay import ReplayScene
 from runner.render.timeline import Timeline
@@ -113,7 +114,7 @@ def test_a_frame_of_a_hundred_robots_shows_a_hundred_outlined_robots_without_a_r
         drawn = robots == robot
         rim = drawn & ~cv2.erode(drawn.astype(np.uint8), square).astype(bool)
         assert (orange & drawn).sum() > 10  # in its colour
-        assert (darkest[rim] < 70).mean() > 0.95  # and outlined: a dark pixel beside each of its edge's
+        assert (darkest[rim] < 100).mean() > 0.95  # and outlined: a dark pixel beside each of its edge's
 
 
 def test_a_robot_as_large_as_its_mesh_shows_is_still_rendered(monkeypatch):
@@ -153,3 +154,27 @@ def test_overlapping_polygons_are_blended_once_without_a_hole():
     fill_all(frame, [square, square + 8.0], (0, 0, 0), 0.5)
     assert frame[15, 15, 0] == frame[20, 20, 0] == frame[30, 30, 0] == 100  # overlap, and each alone
     assert frame[2, 2, 0] == 200
+
+
+def test_the_reference_marker_of_a_small_robot_rings_it_and_hides_none_of_it():
+    trace = fleet(100)
+    robots = []
+    for robot in trace.robots:  # every robot exactly on its reference: its marker lies on its body
+        data = robot.data.copy()
+        for ref, true in (("x_ref", "x"), ("y_ref", "y")):
+            data[:, robot.columns.index(ref)] = data[:, robot.columns.index(true)]
+        robots.append(dataclasses.replace(robot, data=data))
+    trace = dataclasses.replace(trace, robots=tuple(robots))
+    box = np.array([[-1.5, -1.5, 0.0], [28.5, 28.5, 0.15]])
+    camera = plan_view(box, 640, 480)
+    with ReplayScene(trace.scenario) as scene:
+        composer = Composer(trace, scene, 640, 480, box, inset=False, plan=True)
+        composer.frame(camera, 2.0)  # places the robots
+        bodies = scene.photograph(camera, (255, 255, 255))
+        frame = bodies.copy()
+        composer.overlay.draw_over(frame, camera, 2.0, scene.sizes(camera))
+    unchanged = (np.abs(frame.astype(int) - bodies).max(axis=2) <= 8) & silhouette(bodies)
+    _, drawn = cv2.connectedComponents(silhouette(bodies).astype(np.uint8))
+    for robot in range(1, 101):
+        body = drawn == robot
+        assert unchanged[body].mean() >= 0.9  # the body, nose and wheels still show as drawn

@@ -114,7 +114,7 @@ class Composer:
         image = self.trails.image(lambda cam: self.floor.image(cam, t), camera, t, self.floor.state(t))
         self.overlay.draw_under(image, camera, t)
         self.scene.compose(image, camera)
-        self.overlay.draw_over(image, camera, t)
+        self.overlay.draw_over(image, camera, t, self.scene.sizes(camera))
         self.panels.hud.draw(image, t)
         if self.panels.legend is not None:
             self.panels.legend.draw(image, self.panels.legend_on_top)

@@ -13,6 +13,7 @@ Frames are RGB, shape (height, width, 3), uint8, drawn on in place.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
@@ -47,6 +48,8 @@ SAMPLES = 200
 ARROW_SCALE = {"force": 0.03, "push": 0.1}
 ARROW_LENGTH = (0.25, 0.8)
 REFERENCE_DARK, REFERENCE_LIGHT = (35, 35, 35), (255, 255, 255)
+#: A robot less than this many reference markers across on screen gets its marker as a ring round it.
+HOLLOW_BELOW = 3.0
 INK = (30, 30, 30)
 
 
@@ -172,17 +175,23 @@ class Overlay:
         if pieces:
             cv2.polylines(frame, pieces, False, REFERENCE_DARK, thin, cv2.LINE_AA, SHIFT)
 
-    def draw_over(self, frame: np.ndarray, camera: Camera, t: float) -> None:
+    def draw_over(
+        self, frame: np.ndarray, camera: Camera, t: float, sizes: list[float] | None = None
+    ) -> None:
         """Ellipse outlines, markers, force and push arrows and fresh event labels at simulated time
-        t (s): over the robots."""
+        t (s): over the robots. `sizes`: each robot's size on screen (px), where known: the
+        reference marker of a robot under HOLLOW_BELOW markers across is a ring round its body."""
         for robot in self.robots:
             if robot.covariance is not None:
                 self._ellipse(frame, camera, robot, t, outline=True)
         references, valid = camera.project(ground(self.timeline.at(t, ("x_ref", "y_ref"))))
         believed = self.timeline.at(t, ("x_est", "y_est", "theta_est"))
-        for robot, reference, seen, pose in zip(self.robots, references, valid, believed, strict=True):
+        sizes = sizes if sizes is not None else [math.inf] * len(self.robots)
+        for robot, reference, seen, pose, size in zip(
+            self.robots, references, valid, believed, sizes, strict=True
+        ):
             if seen:
-                self._reference_point(frame, reference, robot)
+                self._reference_point(frame, reference, robot, size)
             if robot.believed is not None:
                 self._believed_pose(frame, camera, robot, pose)
         for action in self.arrows:
@@ -219,9 +228,16 @@ class Overlay:
         for colour, width in ((REFERENCE_LIGHT, 3), (robot.dark, 1)):
             cv2.polylines(frame, [fixed(pixels)], True, colour, width, cv2.LINE_AA, SHIFT)
 
-    def _reference_point(self, frame: np.ndarray, pixel: np.ndarray, robot: Painted) -> None:
-        """A dot in the robot's colour, ringed white and dark, at the `pixel` of its reference now."""
+    def _reference_point(self, frame: np.ndarray, pixel: np.ndarray, robot: Painted, size: float) -> None:
+        """A dot in the robot's colour, ringed white and dark, at the `pixel` of its reference now; for
+        a robot `size` px across that such a dot would mostly hide, a ring in its colour on white just
+        round the robot, so a robot on its reference shows inside it."""
         centre, r = tuple(int(c) for c in fixed(pixel[None])[0]), self.thickness + 0.5
+        if size < HOLLOW_BELOW * 2.0 * (r + 2.5):
+            ring = int((max(size / 2.0, r + 2.5) + 2.0) * (1 << SHIFT))
+            for colour, width in ((REFERENCE_LIGHT, 3), (robot.color, 1)):
+                cv2.circle(frame, centre, ring, colour, width, cv2.LINE_AA, SHIFT)
+            return
         for colour, radius in ((REFERENCE_DARK, r + 2.5), (REFERENCE_LIGHT, r + 1.5), (robot.color, r)):
             cv2.circle(frame, centre, int(radius * (1 << SHIFT)), colour, cv2.FILLED, cv2.LINE_AA, SHIFT)
 

@@ -98,6 +98,7 @@ class ReplayScene:
         self._poses: list[tuple[np.ndarray, np.ndarray]] = [origin] * len(self._robots)
         self._wheels: list[np.ndarray | None] = [None] * len(self._robots)
         self._teleported = False
+        self._boxes_of: tuple[Camera, list] | None = None
 
     def _polyhedra(self, robot, spec: dict, colors: list[tuple], made: dict[tuple, Polyhedra]) -> Polyhedra:
         """The robot's sprite in its visual shapes' `colors`, its axle frame posed at the origin for it;
@@ -155,7 +156,7 @@ class ReplayScene:
             for (p, q), _ in zip(poses, self._robots, strict=True)
         ]
         self._wheels = [w if w is not None else old for w, old in zip(wheels, self._wheels, strict=True)]
-        self._teleported = False
+        self._teleported, self._boxes_of = False, None
 
     def _teleport(self) -> None:
         """Move PyBullet's bodies to the poses last placed, once."""
@@ -172,7 +173,9 @@ class ReplayScene:
     def _boxes(self, camera: Camera) -> list[tuple[tuple[int, int, int, int], int] | None]:
         """Each robot's pixel box (x0, y0, x1, y1) in the frame, padded by PAD and clipped to it, with
         its size before clipping (px, the longer side); None for a robot partly behind the camera or
-        wholly outside the frame."""
+        wholly outside the frame. Kept for the camera of the robots' last placing."""
+        if self._boxes_of is not None and self._boxes_of[0] is camera:
+            return self._boxes_of[1]
         corners = np.array(list(itertools.product((-1, 1), (-1, 1), (0, 1))), dtype=float)
         reach = np.array(self.reach)
         positions = np.array([position for position, _ in self._poses])
@@ -190,7 +193,13 @@ class ReplayScene:
             x0, y0, x1, y1 = max(0, x0), max(0, y0), min(camera.width, x1), min(camera.height, y1)
             visible = seen and x0 < x1 and y0 < y1
             boxes.append(((int(x0), int(y0), int(x1), int(y1)), int(size)) if visible else None)
+        self._boxes_of = (camera, boxes)
         return boxes
+
+    def sizes(self, camera: Camera) -> list[float]:
+        """Each robot's size in the frame (px, the longer side of its box, without PAD); 0 for one
+        out of view."""
+        return [0.0 if found is None else float(found[1] - 2 * PAD) for found in self._boxes(camera)]
 
     def _split(self, camera: Camera, sprite_below: float | None) -> tuple[list[int], list[tuple]]:
         """The robots drawn as sprites (indices), and the pixel boxes (x0, y0, x1, y1) of the frame to

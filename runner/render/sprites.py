@@ -37,6 +37,9 @@ DIRECTIONS = np.stack(
     ],
     axis=1,
 )
+#: A sprite's outline is at most this share of its size (and at least 1 px), so a robot a few
+#: pixels across is not all outline.
+THINNEST_OUTLINE = 0.08
 #: How far (m) a corner may lie on the wrong side of a face's plane and still count as beyond it.
 TOUCHING = 1e-6
 
@@ -292,7 +295,9 @@ class Sprites:
         ranks, pieces, robots = (np.concatenate([d[i] for d in drawn]) for i in range(3))
         polygons = [p for d in drawn for p in d[3]]
         colors = [c for d in drawn for c in d[4]]
-        outlines = self._outlines(pixels, table, camera.height)
+        extent = np.maximum.reduceat(pixels, starts[:-1]) - np.minimum.reduceat(pixels, starts[:-1])
+        widths = np.clip(extent.max(axis=1) * THINNEST_OUTLINE, 1.0, self.outline_width * camera.height / 480)
+        outlines = self._outlines(pixels, table, widths)
         robot_pieces = [np.flatnonzero(table.piece_owner == k) for k in range(len(which))]
         outlined = -1
         for i in np.lexsort((pieces, ranks)):
@@ -314,15 +319,17 @@ class Sprites:
         local = np.einsum("nji,nj->ni", rotations, towards)  # R^T v
         return np.argmax(local @ DIRECTIONS.T, axis=1)
 
-    def _outlines(self, pixels: np.ndarray, table: _Table, height: int, directions: int = 12) -> np.ndarray:
-        """Each piece's silhouette grown by the outline width, as fixed-point convex polygons
-        (pieces, directions, 2): its support points in `directions` directions, pushed out along them."""
+    @staticmethod
+    def _outlines(pixels: np.ndarray, table: _Table, widths: np.ndarray, directions: int = 12) -> np.ndarray:
+        """Each piece's silhouette grown by its robot's outline width (`widths`, px, per robot), as
+        fixed-point convex polygons (pieces, directions, 2): its support points in `directions`
+        directions, pushed out along them."""
         angle = 2.0 * np.pi * np.arange(directions) / directions
         unit = np.stack([np.cos(angle), np.sin(angle)], axis=1)
         corners = pixels[table.pieces]  # (pieces, most, 2)
         extreme = np.argmax(corners @ unit.T, axis=1)  # (pieces, directions)
         support = np.take_along_axis(corners, extreme[:, :, None], axis=1)
-        return fixed(support + max(1.0, self.outline_width * height / 480) * unit)
+        return fixed(support + widths[table.piece_owner][:, None, None] * unit)
 
     def _shaded(self, rotations: np.ndarray, normals: np.ndarray, colors: np.ndarray) -> list:
         """Faces' colours (F, 3) lit as the renderer lights them, their normals (F, 3) turned by
