@@ -40,6 +40,9 @@ DIRECTIONS = np.stack(
 #: A sprite's outline is at most this share of its size (and at least 1 px), so a robot a few
 #: pixels across is not all outline.
 THINNEST_OUTLINE = 0.08
+#: A sprite smaller than this (px) is outlined as a whole (the hull of its pieces), a larger one piece
+#: by piece (its notches, between wheel and chassis, stay open).
+ONE_OUTLINE_BELOW = 24
 #: How far (m) a corner may lie on the wrong side of a face's plane and still count as beyond it.
 TOUCHING = 1e-6
 
@@ -212,8 +215,9 @@ class _Table:
     """Several robots' Polyhedra side by side, corner indices into their concatenated corners: the
     faces grouped by corner count (per group (F, n) indices, and per face its robot (its position in
     the drawn list), outward normal (F, 3), colour (F, 3) and piece (its index in its robot)); the
-    pieces' corners (pieces, most), padded by repeating a corner, and each piece's robot; and each
-    robot's painting orders (robots, VIEWS, most pieces)."""
+    pieces' corners (pieces, most), padded by repeating a corner, and each piece's robot; each
+    robot's corners (robots, most), padded alike; and each robot's painting orders (robots, VIEWS,
+    most pieces)."""
 
     corners: list[np.ndarray]
     owner: list[np.ndarray]
@@ -222,6 +226,7 @@ class _Table:
     face_piece: list[np.ndarray]
     pieces: np.ndarray
     piece_owner: np.ndarray
+    robot_corners: np.ndarray
     orders: np.ndarray
 
 
@@ -237,15 +242,22 @@ def _table(shapes: list[Polyhedra]) -> _Table:
         pieces += [np.arange(piece.start, piece.stop) + offset for piece in shape.pieces]
         piece_owner += [k] * len(shape.pieces)
         offset += len(shape.points)
-    most = max(len(p) for p in pieces)
     widest = max(len(shape.pieces) for shape in shapes)
+    starts = np.cumsum([0] + [len(shape.points) for shape in shapes])
     rows = list(groups.values())
     return _Table(
         *([np.array([face[i] for face in g]) for g in rows] for i in range(5)),
-        np.array([np.pad(p, (0, most - len(p)), mode="edge") for p in pieces]),
+        _padded(pieces),
         np.array(piece_owner),
+        _padded([np.arange(a, b) for a, b in zip(starts[:-1], starts[1:], strict=True)]),
         np.stack([np.pad(shape.orders, ((0, 0), (0, widest - len(shape.pieces)))) for shape in shapes]),
     )
+
+
+def _padded(rows: list[np.ndarray]) -> np.ndarray:
+    """Index arrays as one (rows, longest) array, each padded by repeating its last index."""
+    longest = max(len(r) for r in rows)
+    return np.array([np.pad(r, (0, longest - len(r)), mode="edge") for r in rows])
 
 
 class Sprites:
@@ -293,18 +305,18 @@ class Sprites:
             pieces = table.orders[robots, views[robots], table.face_piece[g][rows]]
             drawn.append((rank[robots], pieces, robots, polygons, color))
         ranks, pieces, robots = (np.concatenate([d[i] for d in drawn]) for i in range(3))
+        robots = robots.tolist()
         polygons = [p for d in drawn for p in d[3]]
         colors = [c for d in drawn for c in d[4]]
         extent = np.maximum.reduceat(pixels, starts[:-1]) - np.minimum.reduceat(pixels, starts[:-1])
         widths = np.clip(extent.max(axis=1) * THINNEST_OUTLINE, 1.0, self.outline_width * camera.height / 480)
-        outlines = self._outlines(pixels, table, widths)
-        robot_pieces = [np.flatnonzero(table.piece_owner == k) for k in range(len(which))]
+        outlines = _outlines(pixels, table, extent.max(axis=1) < ONE_OUTLINE_BELOW, widths)
         outlined = -1
-        for i in np.lexsort((pieces, ranks)):
+        for i in np.lexsort((pieces, ranks)).tolist():
             if robots[i] != outlined:  # a robot's first face: its outline first, over what is farther
                 outlined = robots[i]
-                for piece in robot_pieces[outlined]:
-                    cv2.fillConvexPoly(frame, outlines[piece], self.outline, cv2.LINE_AA, SHIFT)
+                for outline in outlines[outlined]:
+                    cv2.fillConvexPoly(frame, outline, self.outline, cv2.LINE_AA, SHIFT)
             cv2.fillConvexPoly(frame, polygons[i], colors[i], cv2.LINE_AA, SHIFT)
 
     @staticmethod
@@ -319,20 +331,34 @@ class Sprites:
         local = np.einsum("nji,nj->ni", rotations, towards)  # R^T v
         return np.argmax(local @ DIRECTIONS.T, axis=1)
 
-    @staticmethod
-    def _outlines(pixels: np.ndarray, table: _Table, widths: np.ndarray, directions: int = 12) -> np.ndarray:
-        """Each piece's silhouette grown by its robot's outline width (`widths`, px, per robot), as
-        fixed-point convex polygons (pieces, directions, 2): its support points in `directions`
-        directions, pushed out along them."""
-        angle = 2.0 * np.pi * np.arange(directions) / directions
-        unit = np.stack([np.cos(angle), np.sin(angle)], axis=1)
-        corners = pixels[table.pieces]  # (pieces, most, 2)
-        extreme = np.argmax(corners @ unit.T, axis=1)  # (pieces, directions)
-        support = np.take_along_axis(corners, extreme[:, :, None], axis=1)
-        return fixed(support + widths[table.piece_owner][:, None, None] * unit)
-
     def _shaded(self, rotations: np.ndarray, normals: np.ndarray, colors: np.ndarray) -> list:
         """Faces' colours (F, 3) lit as the renderer lights them, their normals (F, 3) turned by
         `rotations` (F, 3, 3): ambient plus diffuse, no specular."""
         facing_light = np.clip(np.einsum("fij,fj->fi", rotations, normals) @ self.light, 0.0, None)
         return np.clip(colors * (self.ambient + self.diffuse * facing_light)[:, None], 0.0, 255.0).tolist()
+
+
+def _outlines(
+    pixels: np.ndarray, table: _Table, whole: np.ndarray, widths: np.ndarray
+) -> list[list[np.ndarray]]:
+    """Each robot's outline polygons: the hull of all its corners grown by its width (px) where
+    `whole` (robots,), else each piece's."""
+    outlines: list[list[np.ndarray]] = [[] for _ in whole]
+    robots = np.flatnonzero(whole)
+    owners = table.piece_owner[~whole[table.piece_owner]]
+    hulls = _grown(pixels[table.robot_corners[robots]], widths[robots])
+    pieces = _grown(pixels[table.pieces[~whole[table.piece_owner]]], widths[owners])
+    for k, grown in [*zip(robots, hulls, strict=True), *zip(owners, pieces, strict=True)]:
+        outlines[k].append(grown)
+    return outlines
+
+
+def _grown(corners: np.ndarray, widths: np.ndarray, directions: int = 12) -> np.ndarray:
+    """Convex sets of pixel corners (N, most, 2) grown by `widths` (N,) px, as fixed-point convex
+    polygons (N, directions, 2): their support points in `directions` directions, pushed out along
+    them."""
+    angle = 2.0 * np.pi * np.arange(directions) / directions
+    unit = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+    extreme = np.argmax(corners @ unit.T, axis=1)  # (N, directions)
+    support = np.take_along_axis(corners, extreme[:, :, None], axis=1)
+    return fixed(support + widths[:, None, None] * unit)
