@@ -44,7 +44,7 @@ from runner.render.disturb import zones
 from runner.render.endcard import END_CARD_SECONDS, draw_end_card
 from runner.render.ffmpeg import GifWriter, H264Writer, concat
 from runner.render.floor import outline
-from runner.render.replay import ReplayScene
+from runner.render.replay import ReplayScene, require_urdf
 from runner.render.text import Text
 from runner.results import ended_early, simulated_time, write_atomically
 from runner.scenario.video_config import VideoConfig
@@ -87,7 +87,7 @@ def render_video(
     """
     start = time.perf_counter()
     out_path = Path(out_path)
-    framing = video_camera(trace, config)  # fail early on a bad configuration, before any process starts
+    _check(trace, config)  # fail early on a bad configuration, before any process starts
     simulated, card = _timeline(trace, config.fps)
     total = simulated + card
     step = max(1, round(SEGMENT_SECONDS * config.fps))
@@ -98,9 +98,11 @@ def render_video(
     with tempfile.TemporaryDirectory(prefix=f".{out_path.name}.", dir=out_path.parent) as tmp:
         paths = [Path(tmp) / f"segment-{i:05d}.mp4" for i in range(len(ranges))]
         if jobs == 1:
-            renderer = _render_segments(trace, config, zip(ranges, paths, strict=True), counter.frame_done)
+            renderer, note = _render_segments(
+                trace, config, zip(ranges, paths, strict=True), counter.frame_done
+            )
         else:
-            renderer = _render_in_processes(trace, config, ranges, paths, jobs, counter.frame_done)
+            renderer, note = _render_in_processes(trace, config, ranges, paths, jobs, counter.frame_done)
         write_atomically(out_path, lambda path: concat(paths, path))
     return {
         "path": str(out_path),
@@ -111,7 +113,7 @@ def render_video(
         "jobs": jobs,
         "segments": len(ranges),
         "end_card_frames": card,
-        **({"framing": framing.note} if framing.note else {}),
+        **({"framing": note} if note else {}),
         "wall_time_s": time.perf_counter() - start,
     }
 
@@ -234,6 +236,17 @@ def _thinned(points: np.ndarray, most: int = 4000) -> np.ndarray:
     return points[:: max(1, len(points) // most)]
 
 
+def _check(trace: Trace, config: VideoConfig) -> None:
+    """Raise what making the video would, without loading the robots: a robot without any tick, a
+    followed robot that is not there, a robot model file that is missing."""
+    if not trace.robots or any(len(robot.data) == 0 for robot in trace.robots):
+        raise VideoError("the trace has a robot without any recorded tick")
+    if config.camera == "follow":
+        _followed(trace, config.follow)
+    for spec in trace.scenario["robots"]:
+        require_urdf(spec)
+
+
 def video_camera(trace: Trace, config: VideoConfig) -> Framing:
     """The camera of `trace`'s video for each instant t (s), as `render_video` frames it."""
     with ReplayScene(trace.scenario) as scene:
@@ -246,8 +259,7 @@ def _camera_for(trace: Trace, config: VideoConfig, scene: ReplayScene) -> Framin
     a robot would then look narrower than MIN_ROBOT_PX, they frame the trajectories without spare
     room; where still, they follow the group: a window panned over that view, zoomed in as far as the
     robots need (or as the group at its widest allows), with a note saying so."""
-    if not trace.robots or any(len(robot.data) == 0 for robot in trace.robots):
-        raise VideoError("the trace has a robot without any recorded tick")
+    _check(trace, config)
     width, height = config.size
     if config.camera == "follow":
         robot = _followed(trace, config.follow)
@@ -297,32 +309,42 @@ def _corner_offsets(reach: list[tuple[float, float]]) -> list[np.ndarray]:
     return [np.stack([sx * radius, sy * radius, sz * tall], axis=-1)[:, None, :] for sx, sy, sz in signs]
 
 
-def _pictures(trace: Trace, config: VideoConfig, scene: ReplayScene, times: Iterable[float | None]):
-    """The frame at each simulated time t (s) of `times`, None for the end card of a run that ended
-    early: RGB (height, width, 3) uint8, one after another."""
-    width, height = config.size
-    camera_at = _camera_for(trace, config, scene)
-    plan = config.camera == "top"
-    composer = Composer(trace, scene, width, height, _box(trace), inset=config.inset, plan=plan)
-    card: np.ndarray | None = None
-    for t in times:
+class _Frames:
+    """The frames of `trace`'s video at any simulated time, made in one process with `scene`: one
+    camera and one Composer for every segment it renders (the Composer keeps its trails and floor
+    for a camera that does not move, and redraws them when time goes back)."""
+
+    def __init__(self, trace: Trace, config: VideoConfig, scene: ReplayScene):
+        self.trace, self.size = trace, config.size
+        self.camera_at = _camera_for(trace, config, scene)
+        width, height = config.size
+        self.composer = Composer(
+            trace, scene, width, height, _box(trace), inset=config.inset, plan=config.camera == "top"
+        )
+        self._card: np.ndarray | None = None
+
+    def __call__(self, t: float | None) -> np.ndarray:
+        """The frame at simulated time t (s), or for None the end card of a run that ended early: RGB
+        (height, width, 3) uint8."""
         if t is not None:
-            yield composer.frame(camera_at(t), t)
-            continue
-        if card is None:
-            ended = ended_early(trace)
-            assert ended is not None and trace.failure is not None  # times hold None only then
+            return self.composer.frame(self.camera_at(t), t)
+        if self._card is None:
+            ended = ended_early(self.trace)
+            assert ended is not None and self.trace.failure is not None  # asked only then
             end, word = ended
-            card = composer.frame(camera_at(end), end)
-            text = Text(cap_height(height) * 1.3), Text(cap_height(height))
-            draw_end_card(card, f"{word} at {end:.2f} s", trace.failure, *text)
-        yield card
+            card = self.composer.frame(self.camera_at(end), end)
+            height = self.size[1]
+            draw_end_card(card, f"{word} at {end:.2f} s", self.trace.failure, Text(cap_height(height) * 1.3),
+                          Text(cap_height(height)))  # fmt: skip
+            self._card = card
+        return self._card
 
 
 def _render_segments(
     trace: Trace, config: VideoConfig, segments: Iterable[tuple[range, Path]], frame_done: Callable[[], None]
-) -> str:
-    """Render and encode each (frame range, mp4 path) in turn, in this process; returns the renderer used.
+) -> tuple[str, str | None]:
+    """Render and encode each (frame range, mp4 path) in turn, in this process; returns the renderer used
+    and the framing's note (None: the camera shows the whole run).
 
     A segment's ffmpeg finishes its file in the background while the next segment is rendered.
     """
@@ -330,13 +352,14 @@ def _render_segments(
     simulated, _ = _timeline(trace, config.fps)
     finishing: H264Writer | None = None
     with ReplayScene(trace.scenario) as scene:
+        frames_at = _Frames(trace, config, scene)
         try:
             for frames, path in segments:
                 writer = H264Writer(path, width, height, config.fps, faststart=False)
                 times = (index / config.fps if index < simulated else None for index in frames)
                 try:
-                    for picture in _pictures(trace, config, scene, times):
-                        writer.write(picture)
+                    for t in times:
+                        writer.write(frames_at(t))
                         frame_done()
                 except BaseException:
                     writer.kill()
@@ -351,7 +374,7 @@ def _render_segments(
             raise
         if finishing is not None:
             finishing.wait()
-        return scene.renderer
+        return scene.renderer, frames_at.camera_at.note
 
 
 def render_gif(
@@ -363,7 +386,7 @@ def render_gif(
     `size`, `fps`, `speed` (simulated s per s shown) and `wall_time_s`."""
     start = time.perf_counter()
     out_path = Path(out_path)
-    video_camera(trace, config)  # fail early on a bad configuration
+    _check(trace, config)  # fail early on a bad configuration
     end = simulated_time(trace, float(trace.scenario["duration"]))
     speed = max(1.0, end / GIF_SECONDS)
     times: list[float | None] = [i * speed / GIF_FPS for i in range(frame_count(end / speed, GIF_FPS))]
@@ -372,8 +395,9 @@ def render_gif(
 
     def write(path: Path) -> None:
         with ReplayScene(trace.scenario) as scene, GifWriter(path, *config.size, GIF_FPS) as writer:
-            for picture in _pictures(trace, config, scene, times):
-                writer.write(picture)
+            frames_at = _Frames(trace, config, scene)
+            for t in times:
+                writer.write(frames_at(t))
                 counter.frame_done()
 
     out_path.parent.mkdir(parents=True, exist_ok=True)
@@ -396,8 +420,7 @@ def _worker(
     die_with(parent)
     try:
         segments = ((ranges[i], paths[i]) for i in iter(tasks.get, None))
-        renderer = _render_segments(trace, config, segments, lambda: events.put(("frame", None)))
-        events.put(("done", renderer))
+        events.put(("done", _render_segments(trace, config, segments, lambda: events.put(("frame", None)))))
     except BaseException as exc:  # reported to the parent, which raises
         events.put(("error", f"{type(exc).__name__}: {exc}"))
 
@@ -409,8 +432,9 @@ def _render_in_processes(
     paths: list[Path],
     jobs: int,
     frame_done: Callable[[], None],
-) -> str:
-    """Render the segments in `jobs` fresh processes (each its own PyBullet client); returns the renderer."""
+) -> tuple[str, str | None]:
+    """Render the segments in `jobs` fresh processes (each its own PyBullet client); returns the renderer
+    and the framing's note, as `_render_segments`."""
     context = multiprocessing.get_context("spawn")
     tasks, events = context.Queue(), context.Queue()
     for index in range(len(ranges)):
@@ -425,7 +449,7 @@ def _render_in_processes(
     ]
     for worker in workers:
         worker.start()
-    renderers: list[str] = []
+    renderers: list[tuple[str, str | None]] = []
     try:
         while len(renderers) < jobs:
             try:
@@ -446,4 +470,4 @@ def _render_in_processes(
             if worker.is_alive() and len(renderers) < jobs:
                 worker.terminate()
             worker.join()
-    return "+".join(sorted(set(renderers)))
+    return "+".join(sorted({renderer for renderer, _ in renderers})), renderers[0][1]
