@@ -319,6 +319,7 @@ def _load(args, overrides: list[str], stop) -> tuple[list, int]:
     from runner.scenario.load import load_scenarios  # pydantic's models: not for --help
 
     loaded, status = [], EXIT_OK
+    checks = [_rest_warnings] if args.command == "lint" else []  # lint alone loads the simulator
     files = scenario_files(args.paths, None if args.command == "lint" else args.out)
     if not files:
         verb = "to check" if args.command == "lint" else "to run"
@@ -329,7 +330,7 @@ def _load(args, overrides: list[str], stop) -> tuple[list, int]:
             break
         warnings: list[str] = []
         try:
-            variants = load_scenarios(path, overrides, ReadLimits(**dict(args.limits)), warnings)
+            variants = load_scenarios(path, overrides, ReadLimits(**dict(args.limits)), warnings, checks)
         except ScenarioError as exc:
             print(exc, file=sys.stderr)
             status = EXIT_INVALID
@@ -343,6 +344,16 @@ def _load(args, overrides: list[str], stop) -> tuple[list, int]:
         if args.command == "lint":
             print(f"{path}: ok" + (f" ({len(variants)} variants)" if len(variants) > 1 else ""))
     return loaded, status
+
+
+def _rest_warnings(scenario) -> list[tuple[tuple, str]]:
+    """lint's check of how each robot stands (runner.sim.rest), imported only when lint runs."""
+    from runner.render.quiet import quiet
+
+    with quiet():  # PyBullet prints its build time when it loads
+        from runner.sim.rest import rest_warnings
+
+    return rest_warnings(scenario)
 
 
 def _batch(args, loaded, stop) -> int:

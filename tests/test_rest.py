@@ -6,6 +6,7 @@ import re
 import pytest
 
 from runner.assets import BUNDLED_URDF
+from runner.cli import main
 from runner.scenario.urdf_check import robot_model
 from runner.sim.rest import LOW_WHEEL_SHARE, rest
 
@@ -48,4 +49,17 @@ def test_casters_that_reach_below_the_wheels_carry_the_weight_and_are_named(tmp_
 
 def test_the_measure_is_the_same_every_time(tmp_path):
     model = robot_model(str(lowered_casters(tmp_path, 0.003)), JOINTS)
-    assert rest(model) == rest(model)
+    assert rest.__wrapped__(model) == rest.__wrapped__(model)  # measured twice, not cached
+
+
+def test_lint_warns_at_the_robot_s_urdf_key_and_strict_lint_refuses_it(tmp_path, write_yaml, capsys):
+    low = lowered_casters(tmp_path, 0.008)
+    path = "path: {type: circle, radius: 1.0, period: 20}\n"
+    scenario = write_yaml(f"duration: 2\nrobot: {{urdf: {low}}}\n" + path)
+    assert main(["lint", str(scenario)]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith(f"{scenario}:2:9: robot.urdf: warning: at rest the driven wheels carry ")
+    assert err.count("\n") == 1 and "'rear_caster'" in err
+    assert main(["lint", "--strict", str(scenario)]) == 2
+    bundled = write_yaml("duration: 2\n" + path, "bundled.yaml")
+    assert main(["lint", "--strict", str(bundled)]) == 0

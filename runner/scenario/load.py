@@ -10,7 +10,7 @@ once, one line each: `FILE:LINE:COL: key.path: what is wrong` (runner.scenario.m
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -24,6 +24,8 @@ from runner.scenario.yamlsource import READ_LIMITS, Loc, ReadLimits, YamlSource
 
 #: Keys whose string values are file names, resolved against the file that wrote them.
 FILE_KEYS = ("urdf", "file")
+#: A check of a valid scenario from outside this package (a simulator's): (key path, warning) pairs.
+Check = Callable[[Scenario], list[tuple[tuple, str]]]
 
 
 def load_scenarios(
@@ -31,20 +33,26 @@ def load_scenarios(
     overrides: Sequence[str] = (),
     limits: ReadLimits = READ_LIMITS,
     warnings: list | None = None,
+    checks: Sequence[Check] = (),
 ) -> list[Scenario]:
     """Read, compose, validate and resolve a scenario file: one Scenario per matrix variant.
 
     Raises ScenarioError listing every problem of every variant, in file order; nothing else escapes
     for any content of the file (bounded by `limits` and the scenario's own `limits:`). Settings that
-    are valid but change nothing (checks.unused_settings) are appended to `warnings`, one line each.
+    are valid but change nothing (checks.unused_settings) are appended to `warnings`, one line each,
+    with those of the caller's `checks` (a simulator's, which this package does not load), located
+    in the file as the others are.
     """
+    found = [] if warnings is None else warnings
     try:
-        return _load(Path(path), list(overrides), limits, [] if warnings is None else warnings)
+        return _load(Path(path), list(overrides), limits, found, list(checks))
     except RecursionError:
         raise ScenarioError([f"{path}: nested too deeply to check"]) from None
 
 
-def _load(path: Path, overrides: list[str], limits: ReadLimits, warnings: list) -> list[Scenario]:
+def _load(
+    path: Path, overrides: list[str], limits: ReadLimits, warnings: list, checks: list[Check]
+) -> list[Scenario]:
     source = load_document(path, limits)
     if not isinstance(source.data, dict):
         raise ScenarioError(source.problems + [f"{source.mark(())}: (top level): must be a mapping of keys"])
@@ -58,7 +66,7 @@ def _load(path: Path, overrides: list[str], limits: ReadLimits, warnings: list) 
     scenarios: list[Scenario] = []
     problems: list = []
     for variant, variant_source in variants:
-        scenario, found, unused = _validate(variant_source, variant, limits)
+        scenario, found, unused = _validate(variant_source, variant, limits, checks)
         if scenario is not None:  # else `found` holds its problems, raised below
             scenarios.append(scenario)
         warnings += [text for _, text in sorted(unused) if text not in warnings]
@@ -76,9 +84,11 @@ def load_scenario(path: str | Path, overrides: Sequence[str] = ()) -> Scenario:
     return scenarios[0]
 
 
-def _validate(source: YamlSource, variant: dict, limits: ReadLimits) -> tuple[Scenario | None, list, list]:
-    """Validate one variant: the Scenario (or None), its problems and warnings, as ((file, line, col), text)
-    pairs."""
+def _validate(
+    source: YamlSource, variant: dict, limits: ReadLimits, checks: list[Check]
+) -> tuple[Scenario | None, list, list]:
+    """Validate one variant: the Scenario (or None), its problems and warnings (its own and `checks`'),
+    as ((file, line, col), text) pairs."""
     assert isinstance(source.data, dict)  # _load refuses a file that is not a mapping
     data, to_user = _expand_short_form(source.data)
     data.setdefault("name", source.path.stem)
@@ -97,7 +107,9 @@ def _validate(source: YamlSource, variant: dict, limits: ReadLimits) -> tuple[Sc
         scenario = Scenario.model_validate(data, context=context)
         unused = [
             (data_loc(data, loc, keep_last=False), f"warning: {m}")
-            for loc, m in unused_settings(scenario) + robot_warnings(scenario)
+            for loc, m in unused_settings(scenario)
+            + robot_warnings(scenario)
+            + [w for check in checks for w in check(scenario)]
         ]
         return scenario.with_colors(), [], located(source, unused, to_user, data)
     except ValidationError as exc:

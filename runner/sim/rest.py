@@ -11,13 +11,15 @@ to grip is a warning at lint and run.
 
 from __future__ import annotations
 
+import functools
 from collections import defaultdict
 from dataclasses import dataclass
 
 import pybullet
 
 from runner.core.geometry import Pose
-from runner.scenario.urdf_check import RobotModel
+from runner.errors import RunnerError
+from runner.scenario.urdf_check import RobotModel, RobotProblem, spec_model
 from runner.sim.world import World
 
 #: How long the robot settles before the forces are read (s), and over how long they are averaged.
@@ -48,6 +50,21 @@ class Rest:
         )
 
 
+def rest_warnings(scenario) -> list[tuple[tuple, str]]:
+    """`runner lint`'s check of each robot's stance: (("robots", i, "urdf"), warning) for a robot whose
+    driven wheels carry too little of its weight (a check `load_scenarios` takes)."""
+    out = []
+    for i, spec in enumerate(scenario.robots):
+        try:
+            found = rest(spec_model(spec, scenario.packages))
+        except (RobotProblem, RunnerError):
+            continue  # the robot check reports it as an error
+        if (warning := found.warning()) is not None:
+            out.append((("robots", i, "urdf"), warning))
+    return out
+
+
+@functools.lru_cache(maxsize=32)  # a matrix's variants and a fleet's robots share their models
 def rest(model: RobotModel) -> Rest:
     """Settle the robot on flat ground with its wheels held and measure who carries its weight."""
     with World(_PHYSICS_HZ) as world:
