@@ -282,13 +282,18 @@ def _main(argv: list[str] | None) -> int:
         return _calibrate(args)
     overrides = list(args.overrides)
     if args.command == "lint":
-        return _load(args, overrides, None)[1]
+        return _load(args, scenario_files(args.paths), overrides, None)[1]
     overrides += _video_overrides(args) + (["figures=false"] if args.no_figures else [])
     overrides += ["mcap=true"] if args.mcap else []
     from runner.batch.signals import stop_request
 
     with stop_request(last=command_line) as stop:
-        loaded, status = _load(args, overrides, stop)
+        files = scenario_files(args.paths, args.out)
+        if args.backend == "local" and args.jobs > 1 and len(files) > 1 and stop.signum is None:
+            from runner.batch.preload import start_workers
+
+            start_workers(figures=not args.no_figures)  # the simulator loads there while the files load here
+        loaded, status = _load(args, files, overrides, stop)
         if status != EXIT_OK:
             return status
         if getattr(args, "address", None) and args.backend != "ray":
@@ -297,13 +302,12 @@ def _main(argv: list[str] | None) -> int:
         return _batch(args, loaded, stop)
 
 
-def _load(args, overrides: list[str], stop) -> tuple[list, int]:
-    """The scenario variants of `args.paths` with their files, and the exit code so far (lint: the
-    command's). Stops early after a stop request (`stop`)."""
+def _load(args, files: list[Path], overrides: list[str], stop) -> tuple[list, int]:
+    """The scenario variants of `files` (those of `args.paths`) with their files, and the exit code so
+    far (lint: the command's). Stops early after a stop request (`stop`)."""
     from runner.scenario.load import load_scenarios  # pydantic's models: not for --help
 
     loaded, status = [], EXIT_OK
-    files = scenario_files(args.paths, None if args.command == "lint" else args.out)
     if not files:
         verb = "to check" if args.command == "lint" else "to run"
         print(f"nothing {verb}: no scenario files in {' '.join(args.paths)}", file=sys.stderr)
@@ -353,7 +357,14 @@ def _batch(args, loaded, stop) -> int:
 
     from runner.analysis.baselines import load_baseline, write_baseline
     from runner.analysis.verdict import decide
-    from runner.batch.jobs import comparison_figures, consistency_reports, jobs_for, run_jobs, variants
+    from runner.batch.jobs import (
+        comparison_figures,
+        consistency_reports,
+        jobs_for,
+        prepare,
+        run_jobs,
+        variants,
+    )
     from runner.report.formats import json_report, junit, markdown, table, write_report
     from runner.results import remove_stale_staging
 
@@ -375,11 +386,14 @@ def _batch(args, loaded, stop) -> int:
             + ", ".join(stale)
         )
     scenarios = [scenario for _, scenario in loaded]
+    batch_jobs = jobs_for(scenarios, args.seeds, args.out)
+    if args.backend == "local":
+        prepare(batch_jobs, args.jobs)
     if _stopped_before_running(stop):
         return 128 + stop.signum
     try:
         results = run(
-            jobs_for(scenarios, args.seeds, args.out),
+            batch_jobs,
             args.jobs,
             stop,
             lambda r: print(_job_line(r), flush=True),

@@ -11,7 +11,7 @@ import pytest
 
 from runner import __version__
 from runner import results as batch_results
-from runner.batch import jobs as batch
+from runner.batch import worker as batch
 from runner.cli import main
 
 SCENARIO = """

@@ -11,25 +11,22 @@ finished undone and every folder already written intact.
 from __future__ import annotations
 
 import dataclasses
-import multiprocessing
-import multiprocessing.forkserver
 import signal
-import time
-import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from runner.analysis.verdict import SeedRun, Variant
-from runner.api import run
+from runner.batch import preload
 from runner.batch.plan import consistency_folder, folder_names
-from runner.batch.pool import run_pool
-from runner.batch.signals import StopRequest, ignored_by_children
-from runner.errors import RobotModelError, RunnerError
+from runner.batch.pool import imported, run_pool
+from runner.batch.signals import StopRequest
 from runner.progress import bar
-from runner.render.ffmpeg import EncoderError
 from runner.results import claim, remove_stale_staging, write_atomically
 from runner.scenario.models import Scenario
+
+if TYPE_CHECKING:
+    from runner.analysis.verdict import Variant
 
 
 @dataclass(frozen=True)
@@ -73,40 +70,29 @@ def jobs_for(scenarios: list[Scenario], seeds: int | None, out_root: Path | None
     return jobs
 
 
-class ResultsNotWritten(RunnerError):
-    """A run finished but its results folder could not be written."""
+#: What a run's video costs, as simulated time does (a rough measure: `estimated_cost`).
+VIDEO_COST = 3.0
 
 
-def run_job(job: Job) -> JobResult:
-    """Run one job (in a worker process), write its folder, and report; never raises for the run itself."""
+def estimated_cost(job: Job) -> float:
+    """How long a job should take, relatively: simulated time per robot, more with a video."""
     scenario = job.scenario
-    start = time.perf_counter()
-    try:
-        with bar(scenario.duration if job.show_progress else 0, scenario.name, "s") as update:
-            result = run(scenario, update if job.show_progress else None)
-        out = None
-        if job.out_root is not None:
-            # Alone, a run's video may use the idle cores; in a parallel batch the runs share them.
-            frames = round(scenario.duration * scenario.video.fps) if job.show_progress else 0
-            with bar(frames, f"{scenario.name} video", "frame") as shown:
-                on_frame = (lambda done, total: shown(done)) if shown else None
-                try:
-                    out = result.write(job.out_root, on_frame, None if job.show_progress else 1)
-                except (OSError, EncoderError) as exc:  # a full disk, a folder not writable
-                    raise ResultsNotWritten(f"cannot write the results: {exc}") from exc
-        kind, metrics, failure = "finished", result.metrics, result.trace.failure
-    except RobotModelError as exc:
-        kind, metrics, failure, out = "invalid", None, str(exc), None
-    except ResultsNotWritten as exc:  # nothing half-written: the folder is staged and swapped in whole
-        kind, metrics, failure, out = "crashed", None, str(exc), None
-    except Exception as exc:  # a crash in one scenario must not take the batch down
-        last = traceback.extract_tb(exc.__traceback__)[-1]
-        where = f" ({Path(last.filename).name}:{last.lineno})"
-        kind, metrics, failure, out = "crashed", None, f"crashed: {type(exc).__name__}: {exc}{where}", None
-    return JobResult(
-        scenario.name, job.group, scenario.seed, kind, metrics, failure, time.perf_counter() - start,
-        None if out is None else str(out), job.attempt,
-    )  # fmt: skip
+    return scenario.duration * len(scenario.robots) * (VIDEO_COST if scenario.video.enabled else 1.0)
+
+
+def prepare(jobs: list[Job], workers: int) -> None:
+    """Load what `run_jobs` will run these jobs with: the simulator in this process for jobs run here,
+    the workers' forkserver otherwise. Called before the batch's last look at its stop request, so
+    that a stop during this loading ends the batch before any run (no import is broken off)."""
+    if _here(jobs, workers):
+        imported(preload.WORK)
+    else:
+        preload.start_workers(any(job.scenario.figures for job in jobs))
+
+
+def _here(jobs: list[Job], workers: int) -> bool:
+    """Whether jobs run in this process: one worker, or one job (a process of its own gains nothing)."""
+    return workers <= 1 or len(jobs) <= 1
 
 
 def run_jobs(
@@ -114,7 +100,9 @@ def run_jobs(
 ) -> list[JobResult]:
     """Run jobs on `workers` processes (1: in this process); the results in job order.
 
-    After a stop request the jobs not finished have no result; finished ones were passed to `on_done`.
+    Workers take the costliest jobs first (`estimated_cost`), so that the last to end is a short
+    one and no worker waits long for another. After a stop request the jobs not finished have no
+    result; finished ones were passed to `on_done`.
     """
     done: dict[int, JobResult] = {}
 
@@ -123,35 +111,34 @@ def run_jobs(
         if on_done:
             on_done(result)
 
-    if workers <= 1 or len(jobs) <= 1:
+    if _here(jobs, workers):
         _run_here(jobs, stop, finish)
         return [done[i] for i in sorted(done)]
+    order = sorted(range(len(jobs)), key=lambda i: estimated_cost(jobs[i]), reverse=True)  # stable
     with bar(len(jobs), "runs", "run") as update:
 
-        def heard(index: int, result: JobResult) -> None:
-            finish(index, result)
+        def heard(position: int, result: JobResult) -> None:
+            finish(order[position], result)
             if update:
                 update(len(done))
 
         # a run that ended with the stop request counts if it finished; one the signal broke does not
         late = lambda result: result.kind == "finished"  # noqa: E731
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload([__name__])  # workers start with the simulator imported
-        with ignored_by_children():  # it loads for seconds on a busy machine: stop signals are ours
-            multiprocessing.forkserver.ensure_running()
-        run_pool(jobs, workers, run_job, died=_died, on_done=heard, stop=stop, late=late, retry=retried,
-                 context=context)  # fmt: skip
+        context = preload.start_workers(any(job.scenario.figures for job in jobs))
+        run_pool([jobs[i] for i in order], workers, preload.WORK, died=_died, on_done=heard, stop=stop,
+                 late=late, retry=retried, context=context)  # fmt: skip
     return [done[i] for i in sorted(done)]
 
 
 def _run_here(jobs: list[Job], stop: StopRequest, finish: Callable[[int, JobResult], None]) -> None:
     """Run jobs in turn in this process, with progress bars; a stop signal interrupts the one running."""
+    work = imported(preload.WORK)  # (loaded by `prepare`, or now: not while a stop signal would raise)
     for index, job in enumerate(jobs):
         if stop.signum is not None:
             return
         stop.raising = True
         try:
-            result = run_job(dataclasses.replace(job, show_progress=True))
+            result = work(dataclasses.replace(job, show_progress=True))
         except KeyboardInterrupt as exc:  # Interrupted by a stop signal, or a plain KeyboardInterrupt
             stop.signum = stop.signum or getattr(exc, "signum", signal.SIGINT)
             return
@@ -178,6 +165,8 @@ def _died(job: Job, pid: int, reason: str) -> JobResult:
 
 def variants(scenarios: list[Scenario], results: list[JobResult], seeds: int | None) -> list[Variant]:
     """What the verdict needs of each variant: its plan and the seeds of it that ran."""
+    from runner.analysis.verdict import SeedRun, Variant  # (after the runs: not before the workers start)
+
     out = []
     for scenario in scenarios:
         mine = sorted((r for r in results if r.group == scenario.name), key=lambda r: r.seed)
@@ -205,7 +194,6 @@ def comparison_figures(
     """For each group of two or more variants, figures with all of them overlaid (their first seeds),
     in `out_root/compare-<group>/`; variants without a written run are left out. Returns the files
     written and one line per folder that could not be (a full disk): the other groups are still drawn."""
-    from runner.figures.plots import write_comparison_figures
     from runner.trace.record import Trace
 
     groups: dict[str, list[tuple[str, Trace]]] = {}
@@ -219,6 +207,8 @@ def comparison_figures(
     written, problems = [], []
     for group, traces in groups.items():
         if len(traces) > 1:
+            from runner.figures.plots import write_comparison_figures  # matplotlib: only to draw
+
             target = out_root / f"compare-{group}"
             try:
                 written += write_comparison_figures(traces, claim(target, "comparison"))

@@ -33,14 +33,19 @@ class _Worker:
     task: int | None = None  # index of the task it is running
 
 
+def imported(name: str) -> Callable[[Any], Any]:
+    """The function named "module:function", its module imported if need be."""
+    module, _, function = name.partition(":")
+    return getattr(importlib.import_module(module), function)
+
+
 def _serve(conn: Connection, work_name: str, batch_pid: int) -> None:
     """A worker's life: run each task received until None, or until the batch's process ends.
 
     `work_name` ("module:function") is imported only once the worker is bound to the batch's life.
     """
     die_with(batch_pid)
-    module, _, name = work_name.partition(":")
-    work = getattr(importlib.import_module(module), name)
+    work = imported(work_name)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the forkserver ignores it (`signals.ignored_by_children`)
     while True:
         try:
@@ -55,7 +60,7 @@ def _serve(conn: Connection, work_name: str, batch_pid: int) -> None:
 def run_pool(
     tasks: list,
     workers: int,
-    work: Callable[[Any], Any],
+    work: str,
     *,
     died: Callable[[Any, int, str], Any],
     on_done: Callable[[int, Any], None],
@@ -64,7 +69,8 @@ def run_pool(
     retry: Callable[[Any], Any] = lambda task: None,
     context=None,
 ) -> dict[int, Any]:
-    """Run `work(task)` for each task on `workers` processes; returns {task index: result}.
+    """Run `work(task)` for each task on `workers` processes; returns {task index: result}. `work` is
+    "module:function", imported in the workers only (the module may load what this process need not).
 
     `died(task, pid, reason)` cleans up after a task whose worker died or was terminated and returns
     the result that stands for it, unless `retry(task)` gives a task to run in its place next (None:
@@ -82,7 +88,7 @@ def run_pool(
         parent_end, child_end = context.Pipe()
         process = context.Process(
             target=_serve,
-            args=(child_end, f"{work.__module__}:{work.__qualname__}", os.getpid()),
+            args=(child_end, work, os.getpid()),
             daemon=True,
         )
         process.start()

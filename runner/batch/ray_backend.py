@@ -24,8 +24,9 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-from runner.batch.jobs import Job, JobResult, retried, run_job
+from runner.batch.jobs import Job, JobResult, retried
 from runner.batch.signals import SIGNALS, StopRequest
+from runner.batch.worker import run_job
 from runner.progress import bar
 from runner.results import folder_files, write_folder
 from runner.scenario.urdf_check import spec_model

@@ -1,0 +1,54 @@
+"""What a worker does with one job: run it, write its results folder, and say how it went.
+
+The only batch module that loads the simulator, the renderer and the metrics: the batch's own
+process imports it only when it runs jobs itself (`--jobs 1`); with worker processes, their
+forkserver imports it once (`runner.batch.pool.forkserver`), while this process loads the scenarios.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from pathlib import Path
+
+from runner.api import run
+from runner.batch.jobs import Job, JobResult
+from runner.errors import RobotModelError, RunnerError
+from runner.progress import bar
+from runner.render.ffmpeg import EncoderError
+
+
+class ResultsNotWritten(RunnerError):
+    """A run finished but its results folder could not be written."""
+
+
+def run_job(job: Job) -> JobResult:
+    """Run one job (in a worker process), write its folder, and report; never raises for the run itself."""
+    scenario = job.scenario
+    start = time.perf_counter()
+    try:
+        with bar(scenario.duration if job.show_progress else 0, scenario.name, "s") as update:
+            result = run(scenario, update if job.show_progress else None)
+        out = None
+        if job.out_root is not None:
+            # Alone, a run's video may use the idle cores; in a parallel batch the runs share them.
+            frames = round(scenario.duration * scenario.video.fps) if job.show_progress else 0
+            with bar(frames, f"{scenario.name} video", "frame") as shown:
+                on_frame = (lambda done, total: shown(done)) if shown else None
+                try:
+                    out = result.write(job.out_root, on_frame, None if job.show_progress else 1)
+                except (OSError, EncoderError) as exc:  # a full disk, a folder not writable
+                    raise ResultsNotWritten(f"cannot write the results: {exc}") from exc
+        kind, metrics, failure = "finished", result.metrics, result.trace.failure
+    except RobotModelError as exc:
+        kind, metrics, failure, out = "invalid", None, str(exc), None
+    except ResultsNotWritten as exc:  # nothing half-written: the folder is staged and swapped in whole
+        kind, metrics, failure, out = "crashed", None, str(exc), None
+    except Exception as exc:  # a crash in one scenario must not take the batch down
+        last = traceback.extract_tb(exc.__traceback__)[-1]
+        where = f" ({Path(last.filename).name}:{last.lineno})"
+        kind, metrics, failure, out = "crashed", None, f"crashed: {type(exc).__name__}: {exc}{where}", None
+    return JobResult(
+        scenario.name, job.group, scenario.seed, kind, metrics, failure, time.perf_counter() - start,
+        None if out is None else str(out), job.attempt,
+    )  # fmt: skip
