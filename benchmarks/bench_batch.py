@@ -5,13 +5,15 @@ medians (the machine may be shared and noisy), with what bounds their ratio.
     python benchmarks/bench_batch.py [--repeats 3] [--path scenarios/] [--jobs 2]
 
 Each run's span and CPU time are recorded where it runs (`batch_timing.py`: the runner's own
-`run_job`, timed), and the batch process's CPU time by wait4. From jobs 1 that gives the serial
-part: the CPU time of everything that is not a run (start-up, imports, loading, checks, reports),
-its fraction s of the batch's CPU time, and Amdahl's bound on N workers, 1 / (s + (1 - s) / N); the
-second bound also counts the runs' imbalance (longest first on N workers: one long run can end
-last). CPU times hardly change with the machine's load; wall times do, so on a busy machine the
-bounds are the figures to trust. jobs N can pass them a little, since it overlaps part of jobs 1's
-serial work (the simulator loads in the workers' forkserver while the batch reads the scenarios).
+`run_job`, timed), the CPU time of loading the simulator in the batch's process (jobs 1), and the
+batch process's CPU time by wait4. From jobs 1 that gives the serial part S: the CPU time of all
+that is not a run (start-up, imports, loading, checks, reports), its fraction s of the batch's CPU
+time T, and Amdahl's bound on N workers, 1 / (s + (1 - s) / N). The second bound also counts the
+runs' imbalance: T / (S + M), M the time the runs take on N workers taking the longest first. The
+third also counts what jobs N overlaps: it loads the simulator in the workers' forkserver while its
+own process reads the scenarios, so of the CPU time B before the first run, the simulator's L and
+the rest B - L go side by side, and S shrinks by min(L, B - L). CPU times hardly change with the
+machine's load, wall times do: on a busy machine the bounds are the figures to trust.
 """
 
 from __future__ import annotations
@@ -30,37 +32,62 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
-#: `runner ARGS` with the timed work in place of the runner's (imported by the workers by this name).
-HARNESS = "import sys; from runner.batch import preload; preload.WORK = 'batch_timing:run_job'; " \
-          "from runner.cli import main; sys.exit(main())"  # fmt: skip
-
+#: `runner ARGS` with the timed work in place of the runner's (the workers import it by this name),
+#: and the CPU time of loading it in the batch's own process (jobs 1) recorded too.
+HARNESS = """
+import json, os, sys, time
+from runner.batch import pool, preload
+preload.WORK = "batch_timing:run_job"
+loaded = pool.imported
+def imported(name):
+    cpu = time.process_time()
+    work = loaded(name)
+    with open(os.environ["BENCH_SPANS"], "a", encoding="utf-8") as spans:
+        spans.write(json.dumps(["import", time.process_time() - cpu]) + "\\n")
+    return work
+pool.imported = imported
+from runner.cli import main
+sys.exit(main())
+"""
 #: The table's columns (medians, s): a Batch's attribute and its heading.
 COLUMNS = {"wall": "wall", "before": "before run 1", "after": "after last", "runs_cpu": "runs CPU",
            "cpu": "main CPU"}  # fmt: skip
 
 
 @dataclass
+class Run:
+    """One run as `batch_timing` saw it: its start and end (s from the command's start), its
+    process's CPU time when it started and its own CPU time (s)."""
+
+    start: float
+    end: float
+    cpu_before: float
+    cpu: float
+
+
+@dataclass
 class Batch:
-    """One `runner PATH --jobs N`: its wall time and its process's CPU time (s), and each run's
-    (start, end) relative to the command's start and its CPU time (s)."""
+    """One `runner PATH --jobs N`: its wall time, its process's CPU time and that of loading the
+    simulator in it (s; 0 with workers), and its runs in the order they started."""
 
     wall: float
     cpu: float
-    runs: list[tuple[float, float, float]]
+    loading: float
+    runs: list[Run]
 
     @property
     def before(self) -> float:
         """Wall time before the first run started, s."""
-        return min(start for start, _, _ in self.runs)
+        return self.runs[0].start
 
     @property
     def after(self) -> float:
         """Wall time after the last run ended, s."""
-        return self.wall - max(end for _, end, _ in self.runs)
+        return self.wall - max(run.end for run in self.runs)
 
     @property
     def runs_cpu(self) -> float:
-        return sum(cpu for _, _, cpu in self.runs)
+        return sum(run.cpu for run in self.runs)
 
 
 def batch(path: Path, jobs: int, out: Path) -> Batch:
@@ -76,9 +103,13 @@ def batch(path: Path, jobs: int, out: Path) -> Batch:
     wall = time.perf_counter() - start
     process.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen need not
     if process.returncode != 0:
-        raise SystemExit(f"{' '.join(command)} exited with {process.returncode}")
+        raise SystemExit(f"runner {path} --jobs {jobs} ... exited with {process.returncode}")
     lines = [json.loads(line) for line in spans.read_text(encoding="utf-8").splitlines()]
-    return Batch(wall, usage.ru_utime + usage.ru_stime, [(s - start, e - start, c) for _, s, e, c in lines])
+    loading = sum(line[1] for line in lines if line[0] == "import")
+    lines = [line for line in lines if line[0] == "run"]
+    runs = [Run(s - start, e - start, before, cpu) for _, s, e, before, cpu in lines]
+    runs.sort(key=lambda run: run.start)
+    return Batch(wall, usage.ru_utime + usage.ru_stime, loading, runs)
 
 
 def longest_first(costs: list[float], workers: int) -> float:
@@ -101,24 +132,28 @@ def main() -> None:
         for _ in range(args.repeats):
             for jobs, done in batches.items():
                 done.append(batch(args.path, jobs, Path(tmp) / f"jobs{jobs}"))
-    runs = len(batches[1][0].runs)
-    print(f"{args.path}: {runs} runs, {os.cpu_count()} cores, load {load:.1f} at the start and "
-          f"{os.getloadavg()[0]:.1f} at the end; medians of {args.repeats}, s")  # fmt: skip
-    print("  " + " " * 8 + " ".join(f"{head:>10}" for head in COLUMNS.values()))
     median = statistics.median
+    print(f"{args.path}: {len(batches[1][0].runs)} runs, {os.cpu_count()} cores, load {load:.1f} at the "
+          f"start and {os.getloadavg()[0]:.1f} at the end; medians of {args.repeats}, s")  # fmt: skip
+    print("  " + " " * 8 + " ".join(f"{head:>12}" for head in COLUMNS.values()))
     for jobs, done in batches.items():
-        columns = " ".join(f"{median(getattr(b, name) for b in done):10.2f}" for name in COLUMNS)
+        columns = " ".join(f"{median(getattr(b, name) for b in done):12.2f}" for name in COLUMNS)
         print(f"  jobs {jobs:<3}{columns}  (walls: {', '.join(f'{b.wall:.1f}' for b in done)})")
-    speedup = median(b.wall for b in batches[1]) / median(b.wall for b in batches[args.jobs])
-    serial = median(b.cpu - b.runs_cpu for b in batches[1])
-    total = median(b.cpu for b in batches[1])
-    fraction = serial / total
-    amdahl = 1 / (fraction + (1 - fraction) / args.jobs)
-    costs = [median(each) for each in zip(*([c for _, _, c in b.runs] for b in batches[1]), strict=True)]
-    balanced = total / (serial + longest_first(costs, args.jobs))
+    serial_runs = batches[1]
+    total = median(b.cpu for b in serial_runs)
+    serial = median(b.cpu - b.runs_cpu for b in serial_runs)
+    before = median(b.runs[0].cpu_before for b in serial_runs)
+    loading = median(b.loading for b in serial_runs)
+    costs = [median(each) for each in zip(*([r.cpu for r in b.runs] for b in serial_runs), strict=True)]
+    fraction, runs_time = serial / total, longest_first(costs, args.jobs)
+    overlapped = serial - min(loading, before - loading)
+    speedup = median(b.wall for b in serial_runs) / median(b.wall for b in batches[args.jobs])
     print(f"  speed-up jobs {args.jobs} over jobs 1: {speedup:.2f}x (wall)")
-    print(f"  jobs 1's serial part: {serial:.2f} s of {total:.2f} s CPU (s = {fraction:.1%}): "
-          f"Amdahl's bound {amdahl:.2f}x, {balanced:.2f}x with the runs' imbalance")  # fmt: skip
+    print(f"  jobs 1's serial part: {serial:.2f} s of {total:.2f} s CPU (s = {fraction:.1%}), "
+          f"{before:.2f} s before the first run ({loading:.2f} s loading the simulator)")  # fmt: skip
+    print(f"  bounds for jobs {args.jobs}: Amdahl's {1 / (fraction + (1 - fraction) / args.jobs):.2f}x; "
+          f"with the runs' imbalance {total / (serial + runs_time):.2f}x; with the simulator loaded "
+          f"beside the scenarios {total / (overlapped + runs_time):.2f}x")  # fmt: skip
 
 
 if __name__ == "__main__":
