@@ -103,3 +103,11 @@ def test_workers_take_the_costliest_jobs_first_and_the_results_keep_the_job_orde
     assert taken == ["video", "long", "tie_a", "tie_b", "short"]
     assert [r.job_name for r in results] == list(durations)
     assert [r.job_name for r in heard] == ["short", "tie_b", "tie_a", "long", "video"]
+
+
+def test_what_the_workers_preload_leaves_scipy_stats_to_the_runs_that_need_it():
+    """scipy.stats takes about as long to load as all the rest of the simulator: it loads in the runs
+    with a covariance (the EKF's), not before every batch's first run."""
+    probe = f"import sys, {preload.WORK.partition(':')[0]}; print('scipy.stats' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
+    assert done.stdout.strip() == "False", done.stderr

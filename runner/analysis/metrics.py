@@ -43,7 +43,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.stats import chi2
 
 from runner.analysis.consistency import SETTLE_TIME, has_covariance, nees_per_tick
 from runner.analysis.criteria import is_recorded
@@ -131,6 +130,8 @@ def estimation_metrics(robot: RobotTrace) -> dict:
     }
     if has_covariance(robot):
         nees = per_tick_nees(robot)[robot["t"] >= SETTLE_TIME - 1e-9]
+        from scipy.stats import chi2  # scipy loads in ~0.5 s: only for a run with a covariance
+
         low, high = chi2.ppf([0.025, 0.975], 3)
         out.update(
             mean_nees=_nan_to_none(np.mean(nees)) if len(nees) else None,
