@@ -89,6 +89,21 @@ class Batch:
     def runs_cpu(self) -> float:
         return sum(run.cpu for run in self.runs)
 
+    @property
+    def serial(self) -> float:
+        """CPU time outside the runs, s (with jobs 1: all of it in this process)."""
+        return self.cpu - self.runs_cpu
+
+    def bounds(self, workers: int) -> tuple[float, float, float]:
+        """What this jobs 1 batch's CPU times allow on `workers`: Amdahl's bound, with the runs'
+        imbalance, and with the simulator loaded beside the scenarios (see the module's docstring)."""
+        fraction = self.serial / self.cpu
+        runs = longest_first([run.cpu for run in self.runs], workers)
+        before = self.runs[0].cpu_before
+        overlapped = self.serial - min(self.loading, before - self.loading)
+        return 1 / (fraction + (1 - fraction) / workers), self.cpu / (self.serial + runs), \
+            self.cpu / (overlapped + runs)  # fmt: skip
+
 
 def batch(path: Path, jobs: int, out: Path) -> Batch:
     """Run `runner PATH --jobs JOBS --no-video --no-figures --out OUT` and time it."""
@@ -139,21 +154,17 @@ def main() -> None:
     for jobs, done in batches.items():
         columns = " ".join(f"{median(getattr(b, name) for b in done):12.2f}" for name in COLUMNS)
         print(f"  jobs {jobs:<3}{columns}  (walls: {', '.join(f'{b.wall:.1f}' for b in done)})")
-    serial_runs = batches[1]
-    total = median(b.cpu for b in serial_runs)
-    serial = median(b.cpu - b.runs_cpu for b in serial_runs)
-    before = median(b.runs[0].cpu_before for b in serial_runs)
-    loading = median(b.loading for b in serial_runs)
-    costs = [median(each) for each in zip(*([r.cpu for r in b.runs] for b in serial_runs), strict=True)]
-    fraction, runs_time = serial / total, longest_first(costs, args.jobs)
-    overlapped = serial - min(loading, before - loading)
-    speedup = median(b.wall for b in serial_runs) / median(b.wall for b in batches[args.jobs])
+    serial = batches[1]
+    speedup = median(b.wall for b in serial) / median(b.wall for b in batches[args.jobs])
     print(f"  speed-up jobs {args.jobs} over jobs 1: {speedup:.2f}x (wall)")
-    print(f"  jobs 1's serial part: {serial:.2f} s of {total:.2f} s CPU (s = {fraction:.1%}), "
+    part, total = median(b.serial for b in serial), median(b.cpu for b in serial)
+    before, loading = median(b.runs[0].cpu_before for b in serial), median(b.loading for b in serial)
+    print(f"  jobs 1's serial part: {part:.2f} s of {total:.2f} s CPU (s = {part / total:.1%}), "
           f"{before:.2f} s before the first run ({loading:.2f} s loading the simulator)")  # fmt: skip
-    print(f"  bounds for jobs {args.jobs}: Amdahl's {1 / (fraction + (1 - fraction) / args.jobs):.2f}x; "
-          f"with the runs' imbalance {total / (serial + runs_time):.2f}x; with the simulator loaded "
-          f"beside the scenarios {total / (overlapped + runs_time):.2f}x")  # fmt: skip
+    bounds = [b.bounds(args.jobs) for b in serial]
+    amdahl, balanced, overlapped = (median(each) for each in zip(*bounds, strict=True))
+    print(f"  bounds for jobs {args.jobs}: Amdahl's {amdahl:.2f}x; with the runs' imbalance {balanced:.2f}x; "
+          f"with the simulator loaded beside the scenarios {overlapped:.2f}x")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -99,7 +99,7 @@ def test_workers_take_the_costliest_jobs_first_and_the_results_keep_the_job_orde
     heard = []
     with stop_request() as stop:
         results = batch.run_jobs(batch.jobs_for(scenarios, None, None), 2, stop, heard.append)
-    # video costs VIDEO_COST times its simulated time; ties keep their order
+    # a video counts as VIDEO_COST robots more; ties keep their order
     assert taken == ["video", "long", "tie_a", "tie_b", "short"]
     assert [r.job_name for r in results] == list(durations)
     assert [r.job_name for r in heard] == ["short", "tie_b", "tie_a", "long", "video"]

@@ -11,6 +11,7 @@ finished undone and every folder already written intact.
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing.context
 import signal
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -70,14 +71,15 @@ def jobs_for(scenarios: list[Scenario], seeds: int | None, out_root: Path | None
     return jobs
 
 
-#: What a run's video costs, as simulated time does (a rough measure: `estimated_cost`).
-VIDEO_COST = 3.0
+#: What a run's video costs per simulated second, in robots simulated (`estimated_cost`): circle.yaml
+#: (25 s, one robot) took 1.1 s without its video and 14 s with it (640x480 at 30 fps, the default).
+VIDEO_COST = 11.0
 
 
 def estimated_cost(job: Job) -> float:
-    """How long a job should take, relatively: simulated time per robot, more with a video."""
+    """How long a job should take, relatively: simulated time by robots, and by its video's cost."""
     scenario = job.scenario
-    return scenario.duration * len(scenario.robots) * (VIDEO_COST if scenario.video.enabled else 1.0)
+    return scenario.duration * (len(scenario.robots) + (VIDEO_COST if scenario.video.enabled else 0.0))
 
 
 def prepare(jobs: list[Job], workers: int) -> None:
@@ -87,7 +89,12 @@ def prepare(jobs: list[Job], workers: int) -> None:
     if _here(jobs, workers):
         imported(preload.WORK)
     else:
-        preload.start_workers(any(job.scenario.figures for job in jobs))
+        _start_workers(jobs)
+
+
+def _start_workers(jobs: list[Job]) -> multiprocessing.context.BaseContext:
+    """The workers' forkserver (`preload.start_workers`), with matplotlib if a job draws figures."""
+    return preload.start_workers(any(job.scenario.figures for job in jobs))
 
 
 def _here(jobs: list[Job], workers: int) -> bool:
@@ -124,7 +131,7 @@ def run_jobs(
 
         # a run that ended with the stop request counts if it finished; one the signal broke does not
         late = lambda result: result.kind == "finished"  # noqa: E731
-        context = preload.start_workers(any(job.scenario.figures for job in jobs))
+        context = _start_workers(jobs)
         run_pool([jobs[i] for i in order], workers, preload.WORK, died=_died, on_done=heard, stop=stop,
                  late=late, retry=retried, context=context)  # fmt: skip
     return [done[i] for i in sorted(done)]

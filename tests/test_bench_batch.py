@@ -1,0 +1,28 @@
+"""The batch benchmark's arithmetic: the bounds it derives from measured CPU times (issue 23)."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+from bench_batch import Batch, Run, longest_first  # noqa: E402
+
+
+def test_longest_first_puts_each_run_on_the_worker_that_frees_up_first():
+    assert longest_first([1, 1, 1, 1], 2) == 2
+    assert longest_first([3, 2, 2, 1], 2) == 4  # 3+1 and 2+2
+    assert longest_first([6, 1, 1], 2) == 6  # one long run ends last, whatever the rest
+
+
+def test_the_bounds_come_from_the_serial_part_the_imbalance_and_what_jobs_n_overlaps():
+    # 10 s of CPU: runs of 4 s and 4 s, so 2 s serial (s = 0.2); 1.5 s of it before the first run,
+    # 1 s of which loads the simulator: at jobs 2 it goes beside the other 0.5 s
+    even = Batch(wall=10.0, cpu=10.0, loading=1.0, runs=[Run(2.0, 6.0, 1.5, 4.0), Run(6.0, 10.0, 5.5, 4.0)])
+    amdahl, balanced, overlapped = even.bounds(2)
+    assert amdahl == pytest.approx(1 / (0.2 + 0.8 / 2))
+    assert balanced == pytest.approx(10 / (2 + 4))
+    assert overlapped == pytest.approx(10 / (2 - 0.5 + 4))
+    uneven = Batch(10.0, 10.0, 1.0, [Run(2.0, 8.0, 1.5, 6.0), Run(8.0, 10.0, 7.5, 2.0)])
+    assert uneven.bounds(2)[1] == pytest.approx(10 / (2 + 6))  # the 6 s run is the parallel part
+    assert (uneven.before, uneven.after, uneven.serial) == (2.0, 0.0, 2.0)
