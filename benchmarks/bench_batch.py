@@ -12,8 +12,10 @@ time T, and Amdahl's bound on N workers, 1 / (s + (1 - s) / N). The second bound
 runs' imbalance: T / (S + M), M the time the runs take on N workers taking the longest first. The
 third also counts what jobs N overlaps: it loads the simulator in the workers' forkserver while its
 own process reads the scenarios, so of the CPU time B before the first run, the simulator's L and
-the rest B - L go side by side, and S shrinks by min(L, B - L). CPU times hardly change with the
-machine's load, wall times do: on a busy machine the bounds are the figures to trust.
+the rest B - L go side by side, and S shrinks by min(L, B - L). The fourth takes the runs' CPU
+times from jobs N's batch instead: runs side by side share the caches and the memory bus, and take
+more CPU time each. CPU times change with the machine's load far less than wall times do: on a busy
+machine the bounds are the figures to trust.
 """
 
 from __future__ import annotations
@@ -94,15 +96,17 @@ class Batch:
         """CPU time outside the runs, s (with jobs 1: all of it in this process)."""
         return self.cpu - self.runs_cpu
 
-    def bounds(self, workers: int) -> tuple[float, float, float]:
+    def bounds(self, parallel: Batch, workers: int) -> tuple[float, float, float, float]:
         """What this jobs 1 batch's CPU times allow on `workers`: Amdahl's bound, with the runs'
-        imbalance, and with the simulator loaded beside the scenarios (see the module's docstring)."""
+        imbalance, with the simulator loaded beside the scenarios (see the module's docstring), and
+        with the runs' CPU times as the batch `parallel` (on `workers`) measured them."""
         fraction = self.serial / self.cpu
         runs = longest_first([run.cpu for run in self.runs], workers)
         before = self.runs[0].cpu_before
         overlapped = self.serial - min(self.loading, before - self.loading)
+        shared = longest_first([run.cpu for run in parallel.runs], workers)
         return 1 / (fraction + (1 - fraction) / workers), self.cpu / (self.serial + runs), \
-            self.cpu / (overlapped + runs)  # fmt: skip
+            self.cpu / (overlapped + runs), self.cpu / (overlapped + shared)  # fmt: skip
 
 
 def batch(path: Path, jobs: int, out: Path) -> Batch:
@@ -161,10 +165,11 @@ def main() -> None:
     before, loading = median(b.runs[0].cpu_before for b in serial), median(b.loading for b in serial)
     print(f"  jobs 1's serial part: {part:.2f} s of {total:.2f} s CPU (s = {part / total:.1%}), "
           f"{before:.2f} s before the first run ({loading:.2f} s loading the simulator)")  # fmt: skip
-    bounds = [b.bounds(args.jobs) for b in serial]
-    amdahl, balanced, overlapped = (median(each) for each in zip(*bounds, strict=True))
+    bounds = [b.bounds(p, args.jobs) for b, p in zip(serial, batches[args.jobs], strict=True)]
+    amdahl, balanced, overlapped, shared = (median(each) for each in zip(*bounds, strict=True))
     print(f"  bounds for jobs {args.jobs}: Amdahl's {amdahl:.2f}x; with the runs' imbalance {balanced:.2f}x; "
-          f"with the simulator loaded beside the scenarios {overlapped:.2f}x")  # fmt: skip
+          f"with the simulator loaded beside the scenarios {overlapped:.2f}x; with the runs' CPU times "
+          f"of jobs {args.jobs} (runs side by side share caches and memory) {shared:.2f}x")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -19,10 +19,12 @@ def test_the_bounds_come_from_the_serial_part_the_imbalance_and_what_jobs_n_over
     # 10 s of CPU: runs of 4 s and 4 s, so 2 s serial (s = 0.2); 1.5 s of it before the first run,
     # 1 s of which loads the simulator: at jobs 2 it goes beside the other 0.5 s
     even = Batch(wall=10.0, cpu=10.0, loading=1.0, runs=[Run(2.0, 6.0, 1.5, 4.0), Run(6.0, 10.0, 5.5, 4.0)])
-    amdahl, balanced, overlapped = even.bounds(2)
+    slower = Batch(6.0, 1.0, 0.0, [Run(0.5, 5.5, 0.2, 5.0), Run(0.5, 5.5, 0.2, 5.0)])  # runs side by side
+    amdahl, balanced, overlapped, shared = even.bounds(slower, 2)
     assert amdahl == pytest.approx(1 / (0.2 + 0.8 / 2))
     assert balanced == pytest.approx(10 / (2 + 4))
     assert overlapped == pytest.approx(10 / (2 - 0.5 + 4))
+    assert shared == pytest.approx(10 / (2 - 0.5 + 5))
     uneven = Batch(10.0, 10.0, 1.0, [Run(2.0, 8.0, 1.5, 6.0), Run(8.0, 10.0, 7.5, 2.0)])
-    assert uneven.bounds(2)[1] == pytest.approx(10 / (2 + 6))  # the 6 s run is the parallel part
+    assert uneven.bounds(slower, 2)[1] == pytest.approx(10 / (2 + 6))  # the 6 s run is the parallel part
     assert (uneven.before, uneven.after, uneven.serial) == (2.0, 0.0, 2.0)
