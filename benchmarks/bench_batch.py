@@ -13,9 +13,10 @@ runs' imbalance: T / (S + M), M the time the runs take on N workers taking the l
 third also counts what jobs N overlaps: it loads the simulator in the workers' forkserver while its
 own process reads the scenarios, so of the CPU time B before the first run, the simulator's L and
 the rest B - L go side by side, and S shrinks by min(L, B - L). The fourth takes the runs' CPU
-times from jobs N's batch instead: runs side by side share the caches and the memory bus, and take
-more CPU time each. CPU times change with the machine's load far less than wall times do: on a busy
-machine the bounds are the figures to trust.
+times from jobs N's batch instead: runs side by side share the caches and the memory bus with each
+other (and, on a busy machine, with everyone's processes), and may take more CPU time each. CPU
+times change with the machine's load far less than wall times do: on a busy machine the first three
+bounds are the figures to trust.
 """
 
 from __future__ import annotations
@@ -169,7 +170,7 @@ def main() -> None:
     amdahl, balanced, overlapped, shared = (median(each) for each in zip(*bounds, strict=True))
     print(f"  bounds for jobs {args.jobs}: Amdahl's {amdahl:.2f}x; with the runs' imbalance {balanced:.2f}x; "
           f"with the simulator loaded beside the scenarios {overlapped:.2f}x; with the runs' CPU times "
-          f"of jobs {args.jobs} (runs side by side share caches and memory) {shared:.2f}x")  # fmt: skip
+          f"of jobs {args.jobs} {shared:.2f}x")  # fmt: skip
 
 
 if __name__ == "__main__":
