@@ -1,30 +1,143 @@
-"""The local batch, jobs 1 vs jobs 2: the shipped scenarios (no video, no figures) run as a user runs
-them (`runner PATH --jobs N`, a fresh process each), alternated, reported as medians and their ratio
-(the machine is shared and noisy). Start-up (imports, the forkserver and its workers) is included.
+"""The local batch, jobs 1 vs jobs N: the shipped scenarios (no video, no figures) run as a user runs
+them (`runner PATH --jobs N`, a fresh process each, start-up included), alternated, reported as
+medians (the machine may be shared and noisy), with what bounds their ratio.
 
     python benchmarks/bench_batch.py [--repeats 3] [--path scenarios/] [--jobs 2]
+
+Each run's span and CPU time are recorded where it runs (`batch_timing.py`: the runner's own
+`run_job`, timed), the CPU time of loading the simulator in the batch's process (jobs 1), and the
+batch process's CPU time by wait4. From jobs 1 that gives the serial part S: the CPU time of all
+that is not a run (start-up, imports, loading, checks, reports), its fraction s of the batch's CPU
+time T, and Amdahl's bound on N workers, 1 / (s + (1 - s) / N). The second bound also counts the
+runs' imbalance: T / (S + M), M the time the runs take on N workers taking the longest first. The
+third also counts what jobs N overlaps: it loads the simulator in the workers' forkserver while its
+own process reads the scenarios, so of the CPU time B before the first run, the simulator's L and
+the rest B - L go side by side, and S shrinks by min(L, B - L). The fourth takes the runs' CPU
+times from jobs N's batch instead: runs side by side share the caches and the memory bus with each
+other (and, on a busy machine, with everyone's processes), and may take more CPU time each. CPU
+times change with the machine's load far less than wall times do: on a busy machine the first three
+bounds are the figures to trust.
 """
 
 from __future__ import annotations
 
 import argparse
+import heapq
+import json
 import os
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+#: `runner ARGS` with the timed work in place of the runner's (the workers import it by this name),
+#: and the CPU time of loading it in the batch's own process (jobs 1) recorded too.
+HARNESS = """
+import json, os, sys, time
+from runner.batch import pool, preload
+preload.WORK = "batch_timing:run_job"
+loaded = pool.imported
+def imported(name):
+    cpu = time.process_time()
+    work = loaded(name)
+    with open(os.environ["BENCH_SPANS"], "a", encoding="utf-8") as spans:
+        spans.write(json.dumps(["import", time.process_time() - cpu]) + "\\n")
+    return work
+pool.imported = imported
+from runner.cli import main
+sys.exit(main())
+"""
+#: The table's columns (medians, s): a Batch's attribute and its heading.
+COLUMNS = {"wall": "wall", "before": "before run 1", "after": "after last", "runs_cpu": "runs CPU",
+           "cpu": "main CPU"}  # fmt: skip
 
 
-def batch_time(path: Path, jobs: int, out: Path) -> float:
-    """Wall time of one `runner PATH --jobs JOBS --no-video --no-figures`, s."""
-    command = [sys.executable, "-m", "runner", str(path), "--jobs", str(jobs), "--no-video", "--no-figures"]
+@dataclass
+class Run:
+    """One run as `batch_timing` saw it: its start and end (s from the command's start), its
+    process's CPU time when it started and its own CPU time (s)."""
+
+    start: float
+    end: float
+    cpu_before: float
+    cpu: float
+
+
+@dataclass
+class Batch:
+    """One `runner PATH --jobs N`: its wall time, its process's CPU time and that of loading the
+    simulator in it (s; 0 with workers), and its runs in the order they started."""
+
+    wall: float
+    cpu: float
+    loading: float
+    runs: list[Run]
+
+    @property
+    def before(self) -> float:
+        """Wall time before the first run started, s."""
+        return self.runs[0].start
+
+    @property
+    def after(self) -> float:
+        """Wall time after the last run ended, s."""
+        return self.wall - max(run.end for run in self.runs)
+
+    @property
+    def runs_cpu(self) -> float:
+        return sum(run.cpu for run in self.runs)
+
+    @property
+    def serial(self) -> float:
+        """CPU time outside the runs, s (with jobs 1: all of it in this process)."""
+        return self.cpu - self.runs_cpu
+
+    def bounds(self, parallel: Batch, workers: int) -> tuple[float, float, float, float]:
+        """What this jobs 1 batch's CPU times allow on `workers`: Amdahl's bound, with the runs'
+        imbalance, with the simulator loaded beside the scenarios (see the module's docstring), and
+        with the runs' CPU times as the batch `parallel` (on `workers`) measured them."""
+        fraction = self.serial / self.cpu
+        runs = longest_first([run.cpu for run in self.runs], workers)
+        before = self.runs[0].cpu_before
+        overlapped = self.serial - min(self.loading, before - self.loading)
+        shared = longest_first([run.cpu for run in parallel.runs], workers)
+        return 1 / (fraction + (1 - fraction) / workers), self.cpu / (self.serial + runs), \
+            self.cpu / (overlapped + runs), self.cpu / (overlapped + shared)  # fmt: skip
+
+
+def batch(path: Path, jobs: int, out: Path) -> Batch:
+    """Run `runner PATH --jobs JOBS --no-video --no-figures --out OUT` and time it."""
+    spans = out.with_suffix(".spans")
+    spans.unlink(missing_ok=True)
+    path_ = os.pathsep.join(filter(None, [str(HERE), os.environ.get("PYTHONPATH")]))  # for batch_timing
+    env = {**os.environ, "BENCH_SPANS": str(spans), "PYTHONPATH": path_}
+    command = [sys.executable, "-c", HARNESS, str(path), "--jobs", str(jobs), "--no-video", "--no-figures"]
     start = time.perf_counter()
-    subprocess.run([*command, "--out", str(out)], check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - start
+    process = subprocess.Popen([*command, "--out", str(out)], stdout=subprocess.DEVNULL, env=env, cwd=REPO)
+    _, status, usage = os.wait4(process.pid, 0)
+    wall = time.perf_counter() - start
+    process.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen need not
+    if process.returncode != 0:
+        raise SystemExit(f"runner {path} --jobs {jobs} ... exited with {process.returncode}")
+    lines = [json.loads(line) for line in spans.read_text(encoding="utf-8").splitlines()]
+    loading = sum(line[1] for line in lines if line[0] == "import")
+    lines = [line for line in lines if line[0] == "run"]
+    runs = [Run(s - start, e - start, before, cpu) for _, s, e, before, cpu in lines]
+    runs.sort(key=lambda run: run.start)
+    return Batch(wall, usage.ru_utime + usage.ru_stime, loading, runs)
+
+
+def longest_first(costs: list[float], workers: int) -> float:
+    """When the last of `costs` ends on `workers`, each taking the longest left as it frees up."""
+    loads = [0.0] * workers
+    for cost in sorted(costs, reverse=True):
+        heapq.heappush(loads, heapq.heappop(loads) + cost)
+    return max(loads)
 
 
 def main() -> None:
@@ -33,17 +146,31 @@ def main() -> None:
     parser.add_argument("--path", type=Path, default=REPO / "scenarios")
     parser.add_argument("--jobs", type=int, default=2, help="the parallel batch's jobs (default 2)")
     args = parser.parse_args()
-    times: dict[int, list[float]] = {1: [], args.jobs: []}
+    load = os.getloadavg()[0]
+    batches: dict[int, list[Batch]] = {1: [], args.jobs: []}
     with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
         for _ in range(args.repeats):
-            for jobs in times:
-                times[jobs].append(batch_time(args.path, jobs, Path(tmp) / f"jobs{jobs}"))
-    serial, parallel = (statistics.median(times[j]) for j in times)
-    print(f"{args.path}: {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f} at the end")
-    for jobs, values in times.items():
-        each = ", ".join(f"{v:.1f}" for v in values)
-        print(f"  jobs {jobs}: median {statistics.median(values):.1f} s  ({each})")
-    print(f"  speed-up jobs {args.jobs} over jobs 1: {serial / parallel:.2f}x")
+            for jobs, done in batches.items():
+                done.append(batch(args.path, jobs, Path(tmp) / f"jobs{jobs}"))
+    median = statistics.median
+    print(f"{args.path}: {len(batches[1][0].runs)} runs, {os.cpu_count()} cores, load {load:.1f} at the "
+          f"start and {os.getloadavg()[0]:.1f} at the end; medians of {args.repeats}, s")  # fmt: skip
+    print("  " + " " * 8 + " ".join(f"{head:>12}" for head in COLUMNS.values()))
+    for jobs, done in batches.items():
+        columns = " ".join(f"{median(getattr(b, name) for b in done):12.2f}" for name in COLUMNS)
+        print(f"  jobs {jobs:<3}{columns}  (walls: {', '.join(f'{b.wall:.1f}' for b in done)})")
+    serial = batches[1]
+    speedup = median(b.wall for b in serial) / median(b.wall for b in batches[args.jobs])
+    print(f"  speed-up jobs {args.jobs} over jobs 1: {speedup:.2f}x (wall)")
+    part, total = median(b.serial for b in serial), median(b.cpu for b in serial)
+    before, loading = median(b.runs[0].cpu_before for b in serial), median(b.loading for b in serial)
+    print(f"  jobs 1's serial part: {part:.2f} s of {total:.2f} s CPU (s = {part / total:.1%}), "
+          f"{before:.2f} s before the first run ({loading:.2f} s loading the simulator)")  # fmt: skip
+    bounds = [b.bounds(p, args.jobs) for b, p in zip(serial, batches[args.jobs], strict=True)]
+    amdahl, balanced, overlapped, shared = (median(each) for each in zip(*bounds, strict=True))
+    print(f"  bounds for jobs {args.jobs}: Amdahl's {amdahl:.2f}x; with the runs' imbalance {balanced:.2f}x; "
+          f"with the simulator loaded beside the scenarios {overlapped:.2f}x; with the runs' CPU times "
+          f"of jobs {args.jobs} {shared:.2f}x")  # fmt: skip
 
 
 if __name__ == "__main__":
