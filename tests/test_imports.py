@@ -1,5 +1,6 @@
 """The pure parts load lazily: importing them, `runner --help` and `runner lint` pull in no simulator,
-renderer, plotting or filtering library (they cost seconds at start-up)."""
+renderer, plotting or filtering library (they cost seconds at start-up); lint loads PyBullet alone,
+to stand each robot on the ground (runner.sim.rest: 0.5 s for the whole of scenarios/)."""
 
 import json
 import subprocess
@@ -46,9 +47,13 @@ def loaded() -> dict[str, list[str]]:
     return json.loads(done.stdout.splitlines()[-1])
 
 
+#: What a step may load: lint stands the robots in PyBullet, without its renderer or anything else.
+ALLOWED = {"runner lint scenarios/": ["pybullet"]}
+
+
 @pytest.mark.parametrize("step", [s for s in STEPS if s != "import runner.render.overlay"])
 def test_step_loads_no_heavy_library(loaded, step):
-    assert loaded[step] == []
+    assert loaded[step] == ALLOWED.get(step, [])
 
 
 def test_the_probe_sees_a_heavy_library(loaded):
