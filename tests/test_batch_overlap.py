@@ -105,9 +105,18 @@ def test_workers_take_the_costliest_jobs_first_and_the_results_keep_the_job_orde
     assert [r.job_name for r in heard] == ["short", "tie_b", "tie_a", "long", "video"]
 
 
-def test_what_the_workers_preload_leaves_scipy_stats_to_the_runs_that_need_it():
-    """scipy.stats takes about as long to load as all the rest of the simulator: it loads in the runs
-    with a covariance (the EKF's), not before every batch's first run."""
-    probe = f"import sys, {preload.WORK.partition(':')[0]}; print('scipy.stats' in sys.modules)"
+def test_the_workers_preload_the_ekf_once_for_all_of_them(monkeypatch):
+    """filterpy loads scipy.stats (0.7 s): preloaded in the forkserver, it is not loaded again by each
+    worker's first EKF run."""
+    import multiprocessing
+    import multiprocessing.forkserver
+
+    asked = []
+    context = multiprocessing.get_context("forkserver")
+    monkeypatch.setattr(context, "set_forkserver_preload", asked.append)
+    monkeypatch.setattr(multiprocessing.forkserver, "ensure_running", lambda: None)
+    preload.start_workers(figures=False)
+    assert asked == [[preload.WORK.partition(":")[0], preload.ESTIMATION]]
+    probe = f"import sys, {preload.ESTIMATION}; print('scipy.stats' in sys.modules)"
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
-    assert done.stdout.strip() == "False", done.stderr
+    assert done.stdout.strip() == "True", done.stderr
