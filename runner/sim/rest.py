@@ -42,7 +42,7 @@ class Rest:
         """One line if the wheels carry too little of the weight to drive, else None."""
         if self.wheels >= LOW_WHEEL_SHARE:
             return None
-        others = sorted((s, n) for n, s in self.shares.items() if s > 0.0)[::-1]
+        others = sorted((s, n) for n, s in self.shares.items() if s >= 0.005)[::-1]  # shown as >= 1 %
         carried = ", ".join(f"{name!r} {share:.0%}" for share, name in others[:4])
         return (
             f"at rest the driven wheels carry {self.wheels:.0%} of the weight ({carried}): they will spin "
