@@ -80,6 +80,8 @@ def assert_noted(narrowest: float, note: str | None, camera: str) -> None:
     """Robots at least MIN_ROBOT_PX across, or the note that says how large the followed group is."""
     if note is None:
         assert narrowest >= MIN_ROBOT_PX - 1e-6
+    elif "too wide to show larger" in note:  # still: following would not make them larger
+        assert "\n" not in note and f"shows robots {narrowest:.0f} px across" in note
     else:  # the group at its widest does not fit at 30 px: as large as it does, said in one line
         assert "\n" not in note and f"{camera} camera follows them at {narrowest:.0f} px" in note
 
@@ -93,6 +95,21 @@ def test_a_large_scene_is_followed_with_robots_30_px_across_when_the_group_fits(
     assert_noted(narrowest, note, camera)
     if robots == 1:  # one robot always fits
         assert narrowest >= MIN_ROBOT_PX - 1e-6
+
+
+@pytest.mark.parametrize("camera", ["overview", "top"])
+def test_a_fleet_too_wide_to_show_larger_is_framed_still_and_says_so(camera):
+    """100 robots on a grid 27 m wide: following could not make them larger, only move the picture
+    (and redraw the floor and trails every frame)."""
+    from test_fleet_render import fleet as grid
+
+    trace = grid(100)
+    config = VideoConfig(size=(640, 480), camera=camera)
+    framing = video_camera(trace, config)
+    assert framing.note is not None and "too wide to show larger" in framing.note
+    assert framing(0.0) is framing(2.0)  # one camera: the floor and trails are drawn once
+    narrowest, note = check_framing(trace, config)
+    assert_noted(narrowest, note, camera)
 
 
 def test_a_small_scene_is_framed_whole_and_still():

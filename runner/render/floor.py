@@ -87,16 +87,19 @@ class Floor:
             self.text.draw(frame, zone.label, at, FAINT_INK)
 
     def _scale_bar(self, frame: np.ndarray, camera: Camera) -> None:
-        """A bar of a round length (m) on the ground near the bottom-left corner, labelled."""
+        """A bar of a round length (m) on the ground near the bottom-left corner, labelled. It lies along
+        the ground line the image shows level there, so it stays level and in the frame however the
+        camera looks (along the world's x axis, an oblique view could run it off the bottom)."""
         h, w = frame.shape[:2]
-        start = ground_point(camera, 0.04 * w, h - 2.2 * self.text.line)
-        if start is None:
+        u, v = 0.04 * w, h - 2.2 * self.text.line
+        start, right = ground_point(camera, u, v), ground_point(camera, u + 1.0, v)
+        if start is None or right is None:
             return
-        (origin,), _ = camera.project(start[None])
-        (unit,), _ = camera.project((start + (1.0, 0.0, 0.0))[None])
+        along = (right - start) / max(float(np.linalg.norm(right - start)), 1e-12)
+        (origin, unit), _ = camera.project(np.stack([start, start + along]))
         px_per_m = float(np.linalg.norm(unit - origin))
         metres = _round_length(0.18 * w / max(px_per_m, 1e-9))
-        bar = np.stack([start, start + (metres, 0.0, 0.0)])
+        bar = np.stack([start, start + metres * along])
         polyline(frame, camera, bar, INK, max(2, self.thickness))
         (p0, p1), _ = camera.project(bar)
         tick = (0.0, -0.4 * self.text.line)

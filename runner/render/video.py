@@ -284,11 +284,20 @@ def _camera_for(trace: Trace, config: VideoConfig, scene: ReplayScene) -> Framin
             return Framing.still(crop(fitted, 0, -top, width, inner + bottom))
     corners = np.concatenate([ground + offset for offset in _corner_offsets(scene.reach)], axis=0)
     at, used = follow_group(fitted, times, corners.transpose(1, 0, 2), MIN_ROBOT_PX / smallest, MARGIN)
-    note = (
-        f"video: all of the run at {width}x{height} px shows robots {smallest:.0f} px across (under "
-        f"{MIN_ROBOT_PX:.0f}); the {config.camera} camera follows them at {smallest * used:.0f} px"
-    )
+    shows = f"video: all of the run at {width}x{height} px shows robots {smallest:.0f} px across"
+    shows += f" (under {MIN_ROBOT_PX:.0f})"
+    if used < MIN_GAIN:  # the group is as wide as the view: following would only move the picture
+        still = crop(fitted, 0, -top, width, inner + bottom)
+        wide = (
+            "the group is too wide to show larger: a larger video.size or the follow camera shows them bigger"
+        )
+        return Framing(lambda t: still, f"{shows}, and {wide}")
+    note = f"{shows}; the {config.camera} camera follows them at {smallest * used:.0f} px"
     return Framing(lambda t: crop(at(t), 0, -top, width, inner + bottom), note)
+
+
+#: The least magnification for which the overview and top cameras follow a group (below: still).
+MIN_GAIN = 1.1
 
 
 def _fitted(trace: Trace, camera: str, width: int, height: int, bodies: np.ndarray, pad: float) -> Camera:
