@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import pytest
+from test_signals import SCENARIO  # a short circle, named and timed by the test
 
 from runner.batch import jobs as batch
 from runner.batch import preload
@@ -14,14 +15,6 @@ from runner.batch.signals import stop_request
 from runner.cli import main
 from runner.scenario import load
 from runner.scenario.load import load_scenario
-
-SCENARIO = """
-name: {name}
-duration: {duration}
-robot:
-  initial_pose: {{x: 1.3, y: 0.0, theta: 1.5707963}}
-path: {{type: circle, radius: 1.0, period: 20}}
-"""
 
 
 @pytest.fixture

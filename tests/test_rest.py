@@ -63,3 +63,11 @@ def test_lint_warns_at_the_robot_s_urdf_key_and_strict_lint_refuses_it(tmp_path,
     assert main(["lint", "--strict", str(scenario)]) == 2
     bundled = write_yaml("duration: 2\n" + path, "bundled.yaml")
     assert main(["lint", "--strict", str(bundled)]) == 0
+
+
+def test_a_robot_that_touches_nothing_is_said_to_instead_of_listing_no_links():
+    from runner.sim.rest import Rest
+
+    assert Rest({}, 0.0).warning() == (
+        "at rest no link touches the ground: it fell through the floor or floats above it"
+    )

@@ -59,6 +59,8 @@ FOLLOW_SPAN = 2.0
 ROBOT_HEIGHT = 0.15
 #: Spare room around what the overview frames, fraction of the half-image on each side.
 MARGIN = 0.04
+#: The least magnification for which the overview and top cameras follow a group (below: still).
+MIN_GAIN = 1.1
 #: The longest a GIF plays (a longer run is sped up to fit), s, and its frame rate (GIF counts
 #: delays in hundredths of a second: 8 each).
 GIF_SECONDS, GIF_FPS = 6.0, 12.5
@@ -294,10 +296,6 @@ def _camera_for(trace: Trace, config: VideoConfig, scene: ReplayScene) -> Framin
         return Framing(lambda t: still, f"{shows}, and {wide}")
     note = f"{shows}; the {config.camera} camera follows them at {smallest * used:.0f} px"
     return Framing(lambda t: crop(at(t), 0, -top, width, inner + bottom), note)
-
-
-#: The least magnification for which the overview and top cameras follow a group (below: still).
-MIN_GAIN = 1.1
 
 
 def _fitted(trace: Trace, camera: str, width: int, height: int, bodies: np.ndarray, pad: float) -> Camera:

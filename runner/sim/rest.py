@@ -42,6 +42,8 @@ class Rest:
         """One line if the wheels carry too little of the weight to drive, else None."""
         if self.wheels >= LOW_WHEEL_SHARE:
             return None
+        if not self.shares:
+            return "at rest no link touches the ground: it fell through the floor or floats above it"
         others = sorted((s, n) for n, s in self.shares.items() if s >= 0.005)[::-1]  # shown as >= 1 %
         carried = ", ".join(f"{name!r} {share:.0%}" for share, name in others[:4])
         return (
