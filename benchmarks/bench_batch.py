@@ -2,7 +2,7 @@
 them (`runner PATH --jobs N`, a fresh process each, start-up included), alternated, reported as
 medians (the machine may be shared and noisy), with what bounds their ratio.
 
-    python benchmarks/bench_batch.py [--repeats 3] [--path scenarios/] [--jobs 2]
+    python benchmarks/bench_batch.py [--repeats 3] [--path scenarios/] [--jobs 2] [--seeds N]
 
 Each run's span and CPU time are recorded where it runs (`batch_timing.py`: the runner's own
 `run_job`, timed), the CPU time of loading the simulator in the batch's process (jobs 1), and the
@@ -110,13 +110,14 @@ class Batch:
             self.cpu / (overlapped + runs), self.cpu / (overlapped + shared)  # fmt: skip
 
 
-def batch(path: Path, jobs: int, out: Path) -> Batch:
-    """Run `runner PATH --jobs JOBS --no-video --no-figures --out OUT` and time it."""
+def batch(path: Path, jobs: int, out: Path, seeds: int | None = None) -> Batch:
+    """Run `runner PATH --jobs JOBS --no-video --no-figures [--seeds SEEDS] --out OUT` and time it."""
     spans = out.with_suffix(".spans")
     spans.unlink(missing_ok=True)
     path_ = os.pathsep.join(filter(None, [str(HERE), os.environ.get("PYTHONPATH")]))  # for batch_timing
     env = {**os.environ, "BENCH_SPANS": str(spans), "PYTHONPATH": path_}
     command = [sys.executable, "-c", HARNESS, str(path), "--jobs", str(jobs), "--no-video", "--no-figures"]
+    command += [] if seeds is None else ["--seeds", str(seeds)]
     start = time.perf_counter()
     process = subprocess.Popen([*command, "--out", str(out)], stdout=subprocess.DEVNULL, env=env, cwd=REPO)
     _, status, usage = os.wait4(process.pid, 0)
@@ -145,13 +146,14 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--path", type=Path, default=REPO / "scenarios")
     parser.add_argument("--jobs", type=int, default=2, help="the parallel batch's jobs (default 2)")
+    parser.add_argument("--seeds", type=int, help="run each variant at this many seeds (runner's --seeds)")
     args = parser.parse_args()
     load = os.getloadavg()[0]
     batches: dict[int, list[Batch]] = {1: [], args.jobs: []}
     with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
         for _ in range(args.repeats):
             for jobs, done in batches.items():
-                done.append(batch(args.path, jobs, Path(tmp) / f"jobs{jobs}"))
+                done.append(batch(args.path, jobs, Path(tmp) / f"jobs{jobs}", args.seeds))
     median = statistics.median
     print(f"{args.path}: {len(batches[1][0].runs)} runs, {os.cpu_count()} cores, load {load:.1f} at the "
           f"start and {os.getloadavg()[0]:.1f} at the end; medians of {args.repeats}, s")  # fmt: skip
@@ -161,7 +163,9 @@ def main() -> None:
         print(f"  jobs {jobs:<3}{columns}  (walls: {', '.join(f'{b.wall:.1f}' for b in done)})")
     serial = batches[1]
     speedup = median(b.wall for b in serial) / median(b.wall for b in batches[args.jobs])
-    print(f"  speed-up jobs {args.jobs} over jobs 1: {speedup:.2f}x (wall)")
+    paired = median(one.wall / many.wall for one, many in zip(serial, batches[args.jobs], strict=True))
+    print(f"  speed-up jobs {args.jobs} over jobs 1: {speedup:.2f}x (medians' ratio), {paired:.2f}x (median "
+          f"of the {args.repeats} ratios of a jobs 1 batch to the jobs {args.jobs} next)")  # fmt: skip
     part, total = median(b.serial for b in serial), median(b.cpu for b in serial)
     before, loading = median(b.runs[0].cpu_before for b in serial), median(b.loading for b in serial)
     print(f"  jobs 1's serial part: {part:.2f} s of {total:.2f} s CPU (s = {part / total:.1%}), "

@@ -98,9 +98,9 @@ def test_workers_take_the_costliest_jobs_first_and_the_results_keep_the_job_orde
     assert [r.job_name for r in heard] == ["short", "tie_b", "tie_a", "long", "video"]
 
 
-def test_the_workers_preload_the_ekf_once_for_all_of_them(monkeypatch):
-    """filterpy loads scipy.stats (0.7 s): preloaded in the forkserver, it is not loaded again by each
-    worker's first EKF run."""
+def test_the_workers_preload_the_simulator_but_not_the_ekf(monkeypatch):
+    """filterpy loads scipy.stats (0.65 s): preloaded, it would hold back every worker, while most runs
+    need none. The work's module must not load it either."""
     import multiprocessing
     import multiprocessing.forkserver
 
@@ -109,7 +109,8 @@ def test_the_workers_preload_the_ekf_once_for_all_of_them(monkeypatch):
     monkeypatch.setattr(context, "set_forkserver_preload", asked.append)
     monkeypatch.setattr(multiprocessing.forkserver, "ensure_running", lambda: None)
     preload.start_workers(figures=False)
-    assert asked == [[preload.WORK.partition(":")[0], preload.ESTIMATION]]
-    probe = f"import sys, {preload.ESTIMATION}; print('scipy.stats' in sys.modules)"
+    assert asked == [[preload.WORK.partition(":")[0]]]
+    module = preload.WORK.partition(":")[0]
+    probe = f"import sys, {module}; print(sorted({{'filterpy', 'scipy.stats'}} & set(sys.modules)))"
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
-    assert done.stdout.strip() == "True", done.stderr
+    assert done.stdout.strip() == "[]", done.stdout + done.stderr

@@ -16,18 +16,19 @@ from runner.batch.signals import ignored_by_children
 WORK = "runner.batch.worker:run_job"
 #: Imported by the workers for the figures of their runs.
 FIGURES = "runner.figures.plots"
-#: Imported by the workers for any run with an EKF: filterpy loads scipy.stats (0.7 s). Loaded once
-#: here, not once per worker: on scenarios/ the runs' CPU time at --jobs 2 went from 15.4 s to
-#: 12.8 s (--jobs 1: 13.0 s), and the batch from 1.55x to 1.66x (`benchmarks/bench_batch.py`).
-ESTIMATION = "runner.estimation.ekf"
+# The EKF's filterpy (it loads scipy.stats: 0.65 s) is not preloaded: the forkserver would serve no
+# worker until it had loaded, and most runs need none. A worker loads it for its first EKF run, while
+# the others run: on scenarios/ (one EKF run in 38) the first run starts 0.5 s after the command, not
+# 1.2 s; on a batch of EKF runs only, both workers load it side by side, in the same wall time
+# (`benchmarks/bench_batch.py`).
 
 
 def start_workers(figures: bool = True) -> multiprocessing.context.BaseContext:
     """The forkserver context, its server started now (in the background: this returns at once) with
-    the work's module, the EKF's and, with `figures`, matplotlib's preloaded. A server already running
+    the work's module and, with `figures`, matplotlib's preloaded. A server already running
     is kept, with what it preloaded."""
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload([WORK.partition(":")[0], ESTIMATION, *([FIGURES] if figures else [])])
+    context.set_forkserver_preload([WORK.partition(":")[0], *([FIGURES] if figures else [])])
     with ignored_by_children():  # it loads for seconds on a busy machine: stop signals are ours
         multiprocessing.forkserver.ensure_running()
     return context
