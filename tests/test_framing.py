@@ -142,3 +142,23 @@ def test_following_pans_only_as_far_as_it_must_and_zooms_only_as_far_as_the_grou
     for t, points in zip(times, moving, strict=True):
         pixels, _ = at(float(t)).project(points)
         assert (pixels[:, 0] >= 0.05 * 640 - 1e-6).all() and (pixels[:, 0] <= 640 - 0.05 * 640).all()
+
+
+def test_a_following_camera_eases_into_its_pan_and_keeps_the_robot_in_view():
+    """A robot at rest for 5 s, then driving off at 1 m/s: the window picks up speed over a second or
+    so instead of jumping to the robot's speed between two frames."""
+    camera = plan_view(np.array([[-10.0, -7.5, 0.0], [10.0, 7.5, 0.1]]), 640, 480, margin=0.0)
+    times = np.arange(0.0, 15.0, 0.02)
+    x = np.where(times < 5.0, -8.0, times - 13.0)
+    robot = np.stack([np.stack([x, np.zeros_like(x), np.zeros_like(x)], -1)], axis=1)
+    at, used = follow_group(camera, times, robot, 4.0, 0.1)
+    assert used == 4.0
+    fixed = np.array([[0.0, 0.0, 0.0]])  # a point of the floor: how far the picture has panned
+    pan = np.array([at(float(t)).project(fixed)[0][0, 0] for t in times])
+    speed = np.diff(pan) / 0.02  # px/s
+    robot_speed = 32.0 * 4.0  # px/s through the window
+    assert np.abs(speed).max() == pytest.approx(robot_speed, rel=0.05)  # it keeps up
+    assert np.abs(np.diff(speed)).max() < 0.1 * robot_speed  # but gets there over more than 10 frames
+    for t, points in zip(times, robot, strict=True):
+        pixels, _ = at(float(t)).project(points)
+        assert 0.0 <= pixels[0, 0] <= 640.0

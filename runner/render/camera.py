@@ -246,6 +246,8 @@ def ground_point(camera: Camera, u: float, v: float) -> np.ndarray | None:
 
 #: The narrowest a robot may look in the default framing, px: its body's narrower horizontal side.
 MIN_ROBOT_PX = 30.0
+#: Over about how long a following camera eases into and out of a pan, s (a Gaussian's sigma).
+EASE = 0.5
 
 
 def robot_widths(camera: Camera, centres, across: np.ndarray) -> np.ndarray:
@@ -266,8 +268,9 @@ def follow_group(
 ) -> tuple[Callable[[float], Camera], float]:
     """A camera that looks through a window of `camera`'s image `magnify` times smaller, panned only
     as far as it must to keep every point of `bodies` (K, P, 3) in m at `times` (K,) s inside it with
-    `margin` (fraction of the half-window) spare: the calmest camera that keeps the robots in view at
-    that size. Between times the window's position is interpolated, before and after held.
+    `margin` (fraction of the half-window) spare, and eased into and out of each pan (`_eased`): the
+    calmest camera that keeps the robots in view at that size. Between times the window's position
+    is interpolated, before and after held.
 
     Returns the camera for each instant and the magnification used: `magnify`, or less where the
     group at some time would not fit the window (the largest that keeps it whole)."""
@@ -278,11 +281,13 @@ def follow_group(
     magnify = max(1.0, min(magnify, (1.0 - margin) / spread)) if spread > 0 else magnify
     window_size = size / magnify
     spare = window_size * margin / 2.0
+    low, high = hi + spare - window_size, lo - spare  # where the window's origin may be at each time
     origin = (lo.min(axis=0) + hi.max(axis=0) - window_size) / 2.0  # start centred on the whole run
     origins = np.empty_like(lo)
     for k in range(len(times)):
-        origin = np.clip(origin, hi[k] + spare - window_size, lo[k] - spare)
+        origin = np.clip(origin, low[k], high[k])
         origins[k] = origin
+    origins = _eased(origins, low, high, times)
 
     def at(t: float) -> Camera:
         x0, y0 = (float(np.interp(t, times, origins[:, i])) for i in (0, 1))
@@ -290,6 +295,22 @@ def follow_group(
         return window(camera, x0, y0, x1, y1, camera.width, camera.height)
 
     return at, magnify
+
+
+def _eased(origins: np.ndarray, low: np.ndarray, high: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """`origins` (K, 2) smoothed over about EASE s, then kept inside [low, high] at each time: a pan
+    that moves only as far as it must starts at once at the robots' speed and stops dead, a jolt;
+    smoothed, it picks up speed before the robots reach the window's edge and slows after. Only where
+    the robots turn back against the edge does the window follow them sharply: it keeps them in view."""
+    step = float(np.median(np.diff(times))) if len(times) > 2 else 0.0
+    sigma = EASE / step if step > 0 else 0.0
+    if sigma < 1.0:
+        return origins
+    offsets = np.arange(-int(3 * sigma), int(3 * sigma) + 1)
+    kernel = np.exp(-0.5 * (offsets / sigma) ** 2)
+    padded = np.pad(origins, ((len(offsets) // 2,) * 2, (0, 0)), mode="edge")
+    smooth = np.stack([np.convolve(padded[:, i], kernel / kernel.sum(), mode="valid") for i in (0, 1)], -1)
+    return np.clip(smooth, low, high)
 
 
 @dataclass(frozen=True)
