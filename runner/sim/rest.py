@@ -6,7 +6,7 @@ as low as the wheels (linorobot2's `2wd` as it ships) take the weight off the wh
 in place. What the solver does with four or more contacts is its own business, so the shares are
 measured, not derived from the geometry: the robot settles in a world of its own, its motors hold the
 wheels, and the contact forces are summed per link. A share of the weight too small for the wheels
-to grip is a warning at lint and run.
+to grip is a warning at lint (`runner lint`), where the scenario is checked before any run.
 """
 
 from __future__ import annotations
