@@ -13,8 +13,9 @@ def interactive() -> bool:
 
 
 @contextmanager
-def bar(total: float, description: str, unit: str) -> Iterator[Callable[[float], None] | None]:
-    """A bar from 0 to `total`; yields `set(done)`, or None (no bar) when not interactive."""
+def bar(total: float, description: str, unit: str) -> Iterator[Callable[..., None] | None]:
+    """A bar from 0 to `total`; yields `set(done, total=None)` (a new total when the work turns out
+    longer or shorter), or None (no bar) when not interactive."""
     if not interactive():
         yield None
         return
@@ -22,7 +23,9 @@ def bar(total: float, description: str, unit: str) -> Iterator[Callable[[float],
 
     with tqdm(total=total, desc=description, unit=unit, leave=False, dynamic_ncols=True) as shown:
 
-        def set_done(done: float) -> None:
+        def set_done(done: float, total: float | None = None) -> None:
+            if total is not None and total != shown.total:
+                shown.total = total
             shown.update(done - shown.n)
 
         yield set_done

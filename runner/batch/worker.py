@@ -32,11 +32,11 @@ def run_job(job: Job) -> JobResult:
         out = None
         if job.out_root is not None:
             # Alone, a run's video may use the idle cores; in a parallel batch the runs share them.
+            # (The video counts its own frames: fewer for a run that ended early, with its end card.)
             frames = round(scenario.duration * scenario.video.fps) if job.show_progress else 0
             with bar(frames, f"{scenario.name} video", "frame") as shown:
-                on_frame = (lambda done, total: shown(done)) if shown else None
                 try:
-                    out = result.write(job.out_root, on_frame, None if job.show_progress else 1)
+                    out = result.write(job.out_root, shown, None if job.show_progress else 1)
                 except (OSError, EncoderError) as exc:  # a full disk, a folder not writable
                     raise ResultsNotWritten(f"cannot write the results: {exc}") from exc
         kind, metrics, failure = "finished", result.metrics, result.trace.failure
