@@ -32,8 +32,10 @@ class Result:
         out_root: str | Path = "videos",
         video_progress: Callable[[int, int], None] | None = None,
         video_jobs: int | None = None,
+        staged: bool = False,
     ) -> Path:
-        """Write the results folder `out_root/<name>/` and return its path.
+        """Write the results folder `out_root/<name>/` and return its path (with `staged`: the path of
+        its hidden staging folder, left whole for `runner.results.commit` to swap in).
 
         With the scenario's `video.enabled` it holds `<name>.mp4`, with `figures` the figures, with `mcap`
         `<name>.mcap` (runner.export.mcap); `video_jobs`
@@ -61,7 +63,8 @@ class Result:
 
                 write_mcap(self.trace, folder / f"{self.scenario.name}.mcap")
 
-        return write_results(Path(out_root) / self.scenario.name, self.trace, self.metrics, info, media)
+        folder = Path(out_root) / self.scenario.name
+        return write_results(folder, self.trace, self.metrics, info, media, staged=staged)
 
 
 def run(scenario: Scenario | str | Path, progress: Callable[[float], None] | None = None) -> Result:

@@ -1,7 +1,9 @@
 """Writing a run's results folder, all or nothing, and only over a folder the runner wrote.
 
 Everything is written into a hidden staging folder beside the target and swapped in by renames
-when complete, so an interrupted run never leaves a half-written file or a mix of two runs.
+when complete, so an interrupted run never leaves a half-written file or a mix of two runs. A batch
+leaves each run's folder staged and swaps it in itself as it reports the run (`commit`), so that a
+stop never leaves a folder the batch did not report.
 
 Every folder the runner writes (a run's, the batch's report, comparison figures, a consistency
 report) holds the marker file MARKER. A folder is replaced, or written into, only when it is
@@ -44,7 +46,7 @@ LEGACY = {
 }
 
 #: A staging leftover beside a results folder or file: `.NAME.partial-PID` or `.NAME.old-PID`.
-_STAGING = re.compile(r"^\..+\.(?:partial|old)-(?P<pid>[0-9]+)$")
+_STAGING = re.compile(r"^\.(?P<name>.+)\.(?P<stage>partial|old)-(?P<pid>[0-9]+)$")
 
 
 def remove_stale_staging(out_root: Path) -> list[str]:
@@ -121,13 +123,15 @@ def write_results(
     metrics: dict,
     run_info: RunInfo,
     extras: Callable[[Path], None] | None = None,
+    staged: bool = False,
 ) -> Path:
-    """Write the results folder `out_dir` (replacing an older one) and return it.
+    """Write the results folder `out_dir` (replacing an older one) and return it; with `staged`, leave
+    it whole in its staging folder and return that (`commit` swaps it in).
 
     `extras(folder)` may add files (video, figures), and entries to `run_info`, before the folder is
     swapped in. The folder is portable: it names no absolute path (see runner.trace.portable).
     """
-    with _staged(Path(out_dir), "run") as staging:
+    with _staged(Path(out_dir), "run", keep=staged) as staging:
         scenario = portable_scenario(trace.scenario, staging)
         trace.write_csv(staging / "timeseries.csv")
         replace(trace, scenario=scenario).save_npz(staging / "trace.npz")
@@ -142,7 +146,28 @@ def write_results(
         _write_json(
             staging / "run.json", run_info.as_json()
         )  # last: extras may add to it (the video's timing)
-    return Path(out_dir)
+    return staging if staged else Path(out_dir)
+
+
+def commit(staging: Path) -> Path:
+    """Swap in the results folder left whole in `staging` by `write_results(..., staged=True)` (in this
+    process or another) and return its path; FileExistsError, `staging` removed, when the folder it
+    would replace is not the runner's (one made after the run began)."""
+    match = _STAGING.match(staging.name)
+    if match is None or match["stage"] != "partial":
+        raise ValueError(f"not a staging folder: {staging}")
+    out_dir = staging.with_name(match["name"])
+    refusal = folder_refusal(out_dir)
+    if refusal:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise FileExistsError(errno.EEXIST, f"will not replace {out_dir}/: {refusal}", str(out_dir))
+    _swap_in(staging, out_dir)
+    return out_dir
+
+
+def discard_staged(out_dir: Path) -> None:
+    """Remove what this process staged for `out_dir` (a run stopped before the batch committed it)."""
+    shutil.rmtree(_staging(Path(out_dir)), ignore_errors=True)
 
 
 def write_folder(out_dir: Path, files: dict[str, bytes], argv: list[str] | None = None) -> Path:
@@ -174,24 +199,33 @@ def folder_files(folder: Path) -> dict[str, bytes]:
     }
 
 
+def _staging(out_dir: Path) -> Path:
+    return out_dir.with_name(f".{out_dir.name}.partial-{os.getpid()}")
+
+
 @contextmanager
-def _staged(out_dir: Path, kind: str) -> Iterator[Path]:
+def _staged(out_dir: Path, kind: str, keep: bool = False) -> Iterator[Path]:
     """A hidden staging folder beside `out_dir` (marked as `kind`), swapped in for it when the block
-    completes and removed in any case, so an interrupted write never leaves a half folder that looks
-    whole. A folder that is not the runner's is not replaced: FileExistsError, before any writing."""
+    completes (with `keep`, left whole for `commit`) and removed otherwise, so an interrupted write
+    never leaves a half folder that looks whole. A folder that is not the runner's is not replaced:
+    FileExistsError, before any writing."""
     refusal = folder_refusal(out_dir)
     if refusal:
         raise FileExistsError(errno.EEXIST, f"will not replace {out_dir}/: {refusal}", str(out_dir))
     out_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = out_dir.with_name(f".{out_dir.name}.partial-{os.getpid()}")
+    staging = _staging(out_dir)
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir()
+    whole = False
     try:
         mark(staging, kind)
         yield staging
-        _swap_in(staging, out_dir)
+        if not keep:
+            _swap_in(staging, out_dir)
+        whole = keep
     finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        if not whole:
+            shutil.rmtree(staging, ignore_errors=True)
 
 
 def _swap_in(staging: Path, target: Path) -> None:

@@ -273,6 +273,28 @@ def test_ctrl_c_keeps_the_finished_results(suite, tmp_path, monkeypatch, capsys)
     ]
 
 
+def test_a_folder_of_the_user_s_made_where_a_run_writes_while_it_runs_is_kept(
+    suite, tmp_path, monkeypatch, capsys
+):
+    """The batch swaps a run's folder in as it hears the run: a folder made at its place meanwhile
+    (not the runner's) is not replaced; the run is a crashed one saying why, and nothing is left staged."""
+    real = batch.run_job
+
+    def meanwhile(job):
+        result = real(job)
+        (job.out_root / job.scenario.name).mkdir(parents=True)
+        (job.out_root / job.scenario.name / "notes.txt").write_text("mine")
+        return result
+
+    monkeypatch.setattr(batch, "run_job", meanwhile)
+    assert run_cli(tmp_path, str(suite / "a.yaml"), "--jobs", "1") == 1
+    out = tmp_path / "out"
+    assert [p.name for p in (out / "a").iterdir()] == ["notes.txt"] and not list(out.glob(".*"))
+    lines = capsys.readouterr().out
+    why = f"will not replace {out / 'a'}/: it is not a results folder of the runner"
+    assert f"a: failed: cannot write the results: {why} (it has no .runner-results marker)\n" in lines
+
+
 def tree(folder):
     """Every file under `folder` with its bytes."""
     return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}

@@ -149,10 +149,16 @@ def test_a_task_whose_worker_dies_is_a_died_result(local_ray, tmp_path):
 
 @needs_ray
 def test_sigterm_cancels_the_outstanding_tasks_and_keeps_what_finished(local_ray, tmp_path):
-    """In a process of its own (with its own local Ray), as a CI job would stop it."""
+    """In a process of its own (with its own local Ray), as a CI job would stop it.
+
+    Two runs have ended before their lines are read, as under load: the output is read through its one
+    buffered reader to the end (`communicate` after `readline` loses the lines readline read ahead,
+    which once failed this test with a folder "not printed")."""
     import json
     import signal
     import subprocess
+    import threading
+    import time
 
     longer = SCENARIO.replace("duration: 1.5", "duration: 4").replace("seeds: 2", "seeds: 4")
     (tmp_path / "s.yaml").write_text(longer)
@@ -160,22 +166,65 @@ def test_sigterm_cancels_the_outstanding_tasks_and_keeps_what_finished(local_ray
     flags = ["--backend", "ray", "--jobs", "2", "--no-video", "--no-figures"]
     command = [sys.executable, "-m", "runner.cli", str(tmp_path / "s.yaml"), *flags]
     command += ["--out", str(out), "--json", str(summary)]
+    runs = lambda: [p for p in out.iterdir() if p.name.startswith("sweep")] if out.is_dir() else []  # noqa: E731
     batch = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    watchdog = threading.Timer(120, batch.kill)  # a batch that hangs fails the test, not hangs it
+    watchdog.start()
     try:
+        while len(runs()) < 2 and batch.poll() is None:
+            time.sleep(0.05)
         first = ""
         while " s: " not in first and batch.poll() is None:  # the first finished run's line (Ray
             first += batch.stdout.readline()  # may print a line of its own before it)
         batch.send_signal(signal.SIGTERM)
-        rest = batch.communicate(timeout=60)[0]
+        rest = batch.stdout.read()
+        batch.wait()
     finally:
+        watchdog.cancel()
         batch.kill()
     assert batch.returncode == 143 and " s: " in first, first + rest
     report = json.loads(summary.read_text())
     assert report["exit_code"] == 143 and [row["status"] for row in report["rows"]] == ["not run"] * 2
-    finished = [p for p in out.iterdir() if p.name.startswith("sweep")]
-    assert 1 <= len(finished) < 8 and len(finished) == first.count(" s: ") + rest.count(" s: ")
+    finished = runs()
+    assert 2 <= len(finished) < 8 and len(finished) == first.count(" s: ") + rest.count(" s: "), first + rest
     assert all((p / "metrics.json").is_file() for p in finished)
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no staging left
+
+
+@needs_ray
+def test_a_task_done_but_not_yet_heard_when_the_batch_stops_leaves_no_folder(
+    local_ray, tmp_path, monkeypatch
+):
+    """As with local workers (test_signals): `held` has run on its worker when SIGTERM comes, before
+    the driver hears it; the driver writes a folder only as it reports its run, so `held` leaves none."""
+    import os
+    import signal
+    import time
+
+    from runner.batch import ray_backend
+    from runner.batch.signals import stop_request
+
+    real, driver, out = ray_backend.run_on_worker, os.getpid(), tmp_path / "out"
+
+    def held(job, urdfs):
+        result = real(job, urdfs)
+        if job.scenario.name == "held":
+            while not (out / "a").is_dir():  # a's run reported first, so that one run is
+                time.sleep(0.05)
+            os.kill(driver, signal.SIGTERM)
+            time.sleep(600)  # cancelled by the stopped batch
+        return result
+
+    monkeypatch.setattr(ray_backend, "run_on_worker", held)
+    for name in ("a", "held"):
+        text = AWAY.replace("away", name) + "video: {enabled: false}\nfigures: false\n"
+        (tmp_path / f"{name}.yaml").write_text(text)
+    scenarios = [load_scenario(tmp_path / f"{name}.yaml") for name in ("a", "held")]
+    heard = []
+    with stop_request() as stop:
+        results = ray_backend.run_ray(jobs_for(scenarios, None, out), 2, stop, heard.append)
+    assert stop.signum == signal.SIGTERM and heard == results and [r.job_name for r in results] == ["a"]
+    assert [p.name for p in out.iterdir()] == ["a"]
 
 
 @needs_ray

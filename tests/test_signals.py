@@ -112,13 +112,79 @@ def test_a_signal_stops_the_batch_and_writes_the_reports_for_what_finished(batch
     assert sorted(status) == list("abcd") and junit.is_file()
     passed = {name for name, s in status.items() if s == "unchecked"}  # ran: no criterion, no baseline
     assert passed and "not run" in status.values() and set(status.values()) <= {"unchecked", "not run"}
-    # Queued work stopped. A run may have swapped its folder in just before its worker was stopped.
+    # Queued work stopped; every folder left is one the batch reported (a run's folder is swapped in
+    # as the batch hears it: one cut off by the stop leaves none).
     written = {p.name for p in out.iterdir() if not p.name.startswith(".") and p.name != "report"}
     assert (out / "report" / "index.html").is_file()  # the HTML report, for what finished
-    assert passed <= written and len(written) < 4
+    assert passed == written and len(written) < 4
     assert all((out / name / "run.json").is_file() for name in written)
     assert leftovers(out) == []
     assert_no_survivors(runner.pid)
+
+
+#: `python -c HELD ARGS`: the runner with the work of tests/held_work.py in its workers.
+HELD = "import sys; from runner.batch import preload; preload.WORK = 'held_work:run_job'; " \
+       "from runner.cli import main; sys.exit(main())"  # fmt: skip
+
+
+def reported(tmp_path, out: Path, report: Path) -> tuple[set, set, set]:
+    """The run folders left in `out`, the runs whose line was printed, and the runs the JSON counts."""
+    folders = {p.name for p in out.iterdir() if not p.name.startswith(".") and p.name != "report"}
+    printed = {line.split(":")[0] for line in finished_lines(tmp_path) if " s: " in line}
+    counted = {r["scenario"] for r in json.loads(report.read_text())["rows"] if r["status"] != "not run"}
+    return folders, printed, counted
+
+
+def test_a_run_done_but_not_yet_heard_when_the_batch_stops_leaves_no_folder(tmp_path):
+    """`held` has finished and written its folder, staged, and its result has not reached the batch
+    when SIGTERM comes (tests/held_work.py holds it there): the batch's process swaps a folder in only
+    as it reports its run, so `held` leaves no folder; every folder left is one printed and counted."""
+    folder = tmp_path / "suite"
+    folder.mkdir()
+    (folder / "a.yaml").write_text(SCENARIO.format(name="a", duration=1))
+    (folder / "held.yaml").write_text(SCENARIO.format(name="held", duration=1))
+    out, report = tmp_path / "out", tmp_path / "r.json"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent), *sys.path])}
+    flags = ["--out", out, "--jobs", 2, "--no-video", "--no-figures", "--json", report]
+    runner = subprocess.Popen(
+        [sys.executable, "-c", HELD, folder, *map(str, flags)], env=env, start_new_session=True,
+        stdout=open(tmp_path / "stdout", "w"), stderr=open(tmp_path / "stderr", "w"),  # noqa: SIM115
+    )  # fmt: skip
+    ready = lambda: (tmp_path / "held.held").exists() and finished_lines(tmp_path)  # noqa: E731
+    until(lambda: ready() or runner.poll() is not None, STARTUP, "a's line and held's run done")
+    runner.send_signal(signal.SIGTERM)
+    assert runner.wait(STOP) == 143, (tmp_path / "stderr").read_text()
+    assert reported(tmp_path, out, report) == ({"a"}, {"a"}, {"a"})
+    assert leftovers(out) == []
+    assert_no_survivors(runner.pid)
+
+
+def test_a_run_done_as_the_stop_comes_in_the_batch_s_own_process_leaves_no_folder(tmp_path, monkeypatch):
+    """--jobs 1: SIGTERM as `held`'s run returns, its folder staged: the stop interrupts the batch
+    before it hears the run, and the staged folder goes with it."""
+    from runner.batch import worker
+    from runner.cli import main
+
+    real = worker.run_job
+
+    def stopped_as_it_returns(job):
+        result = real(job)
+        if job.scenario.name == "held":
+            os.kill(os.getpid(), signal.SIGTERM)  # the handler raises here, before the batch hears it
+        return result
+
+    monkeypatch.setattr(worker, "run_job", stopped_as_it_returns)
+    folder = tmp_path / "suite"
+    folder.mkdir()
+    for name in ("a", "held", "z"):  # in this order: a is heard, z never starts
+        (folder / f"{name}.yaml").write_text(SCENARIO.format(name=name, duration=1))
+    out, report = tmp_path / "out", tmp_path / "r.json"
+    with open(tmp_path / "stdout", "w") as stdout, contextlib.redirect_stdout(stdout):
+        code = main([str(folder), "--out", str(out), "--jobs", "1", "--no-video", "--no-figures",
+                     "--json", str(report)])  # fmt: skip
+    assert code == 143
+    assert reported(tmp_path, out, report) == ({"a"}, {"a"}, {"a"})
+    assert leftovers(out) == []
 
 
 def test_a_dead_worker_s_run_is_run_again_and_its_row_says_so(batch, tmp_path):

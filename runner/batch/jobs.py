@@ -5,7 +5,8 @@ so results do not depend on the number of jobs. A job that crashes or diverges i
 its reason; the others carry on. A job whose worker dies (killed, out of memory, its Ray node lost)
 is run once more (`retried`): runs are deterministic, so the second attempt gives what the first
 would have; dying twice, it is a "died" job. A stop request (SIGINT, SIGTERM) leaves the jobs not
-finished undone and every folder already written intact.
+finished undone and every folder already written intact. A job's folder is swapped in by this process
+as it hears the job's result (`_committed`): every folder a stopped batch leaves is one it reported.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from runner.batch.plan import consistency_folder, folder_names
 from runner.batch.pool import imported, run_pool
 from runner.batch.signals import StopRequest
 from runner.progress import bar
-from runner.results import claim, remove_stale_staging, write_atomically
+from runner.results import claim, commit, discard_staged, remove_stale_staging, write_atomically
 from runner.scenario.models import Scenario
 
 if TYPE_CHECKING:
@@ -114,6 +115,7 @@ def run_jobs(
     done: dict[int, JobResult] = {}
 
     def finish(index: int, result: JobResult) -> None:
+        result = _committed(result)
         done[index] = result
         if on_done:
             on_done(result)
@@ -148,12 +150,26 @@ def _run_here(jobs: list[Job], stop: StopRequest, finish: Callable[[int, JobResu
             result = work(dataclasses.replace(job, show_progress=True))
         except KeyboardInterrupt as exc:  # Interrupted by a stop signal, or a plain KeyboardInterrupt
             stop.signum = stop.signum or getattr(exc, "signum", signal.SIGINT)
+            if job.out_root is not None:  # not heard: its folder, staged or not yet, is not swapped in
+                discard_staged(job.out_root / job.scenario.name)
             return
         finally:
             stop.raising = False
         if stop.signum is not None and result.kind != "finished":  # the signal broke it (as in the pool)
             return
         finish(index, result)
+
+
+def _committed(result: JobResult) -> JobResult:
+    """The result with its staged folder swapped in (`runner.results.commit`); a folder that cannot
+    be (a user's folder made there since) makes it a crashed result, as in the worker."""
+    if result.out_dir is None:
+        return result
+    try:
+        return dataclasses.replace(result, out_dir=str(commit(Path(result.out_dir))))
+    except OSError as exc:
+        failure = f"cannot write the results: {exc.strerror or exc}"
+        return dataclasses.replace(result, kind="crashed", metrics=None, failure=failure, out_dir=None)
 
 
 def retried(job: Job) -> Job | None:

@@ -6,10 +6,11 @@ temporary folder on its worker and sends back the JobResult with the folder's fi
 process (the driver) writes every results folder, staged and swapped in as a local run does
 (`runner.results.write_folder`), so workers need no shared file system: the robots' URDF files
 travel with the task, with the meshes and textures they name relative to themselves (package:// and
-absolute names do not: keep those at one path on every machine). A job that
-crashes or diverges comes back as a failed JobResult as it would locally; a task whose worker dies
-(killed, out of memory, its node lost) is run once more, as locally (`runner.batch.jobs.retried`),
-and dying again is a "died" result naming Ray's error.
+absolute names do not: keep those at one path on every machine). It writes a folder only as it
+reports the run, as the local batch swaps one in (`runner.batch.jobs`): a stop leaves no folder
+that was not reported. A job that crashes or diverges comes back as a failed JobResult as it would
+locally; a task whose worker dies (killed, out of memory, its node lost) is run once more, as
+locally (`runner.batch.jobs.retried`), and dying again is a "died" result naming Ray's error.
 
 Ray is an optional extra (`pip install '.[ray]'`) and is imported only here, only when called.
 """

@@ -1,5 +1,8 @@
 """What a worker does with one job: run it, write its results folder, and say how it went.
 
+The folder is left staged (`runner.results.write_results`): the batch's process swaps it in as it
+hears the result (`runner.batch.jobs`), so that a stop that cuts a result off leaves no folder of it.
+
 The only batch module that loads the simulator, the renderer and the metrics: the batch's own
 process imports it only when it runs jobs itself (`--jobs 1`); with worker processes, their
 forkserver imports it once (`runner.batch.pool.forkserver`), while this process loads the scenarios.
@@ -23,7 +26,8 @@ class ResultsNotWritten(RunnerError):
 
 
 def run_job(job: Job) -> JobResult:
-    """Run one job (in a worker process), write its folder, and report; never raises for the run itself."""
+    """Run one job (in a worker process), write its folder staged, and report; never raises for the run
+    itself. The result's `out_dir` is the staging folder (`runner.results.commit` swaps it in)."""
     scenario = job.scenario
     start = time.perf_counter()
     try:
@@ -36,7 +40,7 @@ def run_job(job: Job) -> JobResult:
             with bar(frames, f"{scenario.name} video", "frame") as shown:
                 on_frame = (lambda done, total: shown(done)) if shown else None
                 try:
-                    out = result.write(job.out_root, on_frame, None if job.show_progress else 1)
+                    out = result.write(job.out_root, on_frame, None if job.show_progress else 1, staged=True)
                 except (OSError, EncoderError) as exc:  # a full disk, a folder not writable
                     raise ResultsNotWritten(f"cannot write the results: {exc}") from exc
         kind, metrics, failure = "finished", result.metrics, result.trace.failure
