@@ -17,6 +17,11 @@ times from jobs N's batch instead: runs side by side share the caches and the me
 other (and, on a busy machine, with everyone's processes), and may take more CPU time each. CPU
 times change with the machine's load far less than wall times do: on a busy machine the first three
 bounds are the figures to trust.
+
+What the machine itself allows is measured too, in the same run: the scenario files split into N
+groups of about equal CPU time (jobs 1's runs, longest first) and run as N independent
+`runner GROUP --jobs 1` processes at once, each with its own start-up and reports: no batch on N
+workers can do better, short of sharing less.
 """
 
 from __future__ import annotations
@@ -59,9 +64,10 @@ COLUMNS = {"wall": "wall", "before": "before run 1", "after": "after last", "run
 
 @dataclass
 class Run:
-    """One run as `batch_timing` saw it: its start and end (s from the command's start), its
-    process's CPU time when it started and its own CPU time (s)."""
+    """One run as `batch_timing` saw it: its scenario's name, its start and end (s from the command's
+    start), its process's CPU time when it started and its own CPU time (s)."""
 
+    name: str
     start: float
     end: float
     cpu_before: float
@@ -112,25 +118,60 @@ class Batch:
 
 def batch(path: Path, jobs: int, out: Path, seeds: int | None = None) -> Batch:
     """Run `runner PATH --jobs JOBS --no-video --no-figures [--seeds SEEDS] --out OUT` and time it."""
-    spans = out.with_suffix(".spans")
-    spans.unlink(missing_ok=True)
+    return batches([[path]], jobs, out, seeds)[0]
+
+
+def batches(groups: list[list[Path]], jobs: int, out: Path, seeds: int | None = None) -> list[Batch]:
+    """Run `runner GROUP --jobs JOBS ...` for every group at once (see `batch`), each its own process
+    with its own `--out`, and time them (from the same start)."""
     path_ = os.pathsep.join(filter(None, [str(HERE), os.environ.get("PYTHONPATH")]))  # for batch_timing
-    env = {**os.environ, "BENCH_SPANS": str(spans), "PYTHONPATH": path_}
-    command = [sys.executable, "-c", HARNESS, str(path), "--jobs", str(jobs), "--no-video", "--no-figures"]
-    command += [] if seeds is None else ["--seeds", str(seeds)]
-    start = time.perf_counter()
-    process = subprocess.Popen([*command, "--out", str(out)], stdout=subprocess.DEVNULL, env=env, cwd=REPO)
-    _, status, usage = os.wait4(process.pid, 0)
-    wall = time.perf_counter() - start
-    process.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen need not
-    if process.returncode != 0:
-        raise SystemExit(f"runner {path} --jobs {jobs} ... exited with {process.returncode}")
-    lines = [json.loads(line) for line in spans.read_text(encoding="utf-8").splitlines()]
-    loading = sum(line[1] for line in lines if line[0] == "import")
-    lines = [line for line in lines if line[0] == "run"]
-    runs = [Run(s - start, e - start, before, cpu) for _, s, e, before, cpu in lines]
-    runs.sort(key=lambda run: run.start)
-    return Batch(wall, usage.ru_utime + usage.ru_stime, loading, runs)
+    flags = [
+        "--jobs",
+        str(jobs),
+        "--no-video",
+        "--no-figures",
+        *([] if seeds is None else ["--seeds", str(seeds)]),
+    ]
+    start, started = time.perf_counter(), []
+    for number, group in enumerate(groups):
+        spans = out.with_name(f"{out.name}-{number}.spans")
+        spans.unlink(missing_ok=True)
+        env = {**os.environ, "BENCH_SPANS": str(spans), "PYTHONPATH": path_}
+        command = [sys.executable, "-c", HARNESS, *map(str, group), *flags, "--out", f"{out}-{number}"]
+        started.append((subprocess.Popen(command, stdout=subprocess.DEVNULL, env=env, cwd=REPO), spans))
+    timed = []
+    for process, spans in started:
+        _, status, usage = os.wait4(process.pid, 0)
+        wall = time.perf_counter() - start
+        process.returncode = os.waitstatus_to_exitcode(status)  # reaped here: Popen need not
+        if process.returncode != 0:
+            raise SystemExit(f"runner {' '.join(process.args[3:])} exited with {process.returncode}")
+        lines = [json.loads(line) for line in spans.read_text(encoding="utf-8").splitlines()]
+        loading = sum(line[1] for line in lines if line[0] == "import")
+        runs = [Run(name, s - start, e - start, before, cpu) for kind, name, s, e, before, cpu in
+                (line for line in lines if line[0] == "run")]  # fmt: skip
+        runs.sort(key=lambda run: run.start)
+        timed.append(Batch(wall, usage.ru_utime + usage.ru_stime, loading, runs))
+    return timed
+
+
+def split(path: Path, runs: list[Run], groups: int) -> list[list[Path]]:
+    """The scenario files under `path` in `groups` groups of about equal CPU time by `runs` (longest
+    file first onto the group with the least so far)."""
+    from runner.cli import scenario_files
+    from runner.scenario.load import load_scenarios
+
+    cost: dict[str, float] = {}
+    for run in runs:
+        cost[run.name] = cost.get(run.name, 0.0) + run.cpu
+    files = {
+        file: sum(cost.get(s.name, 0.0) for s in load_scenarios(file)) for file in scenario_files([str(path)])
+    }
+    loads: list[tuple[float, int, list[Path]]] = [(0.0, number, []) for number in range(groups)]
+    for file in sorted(files, key=files.__getitem__, reverse=True):
+        total, number, group = heapq.heappop(loads)
+        heapq.heappush(loads, (total + files[file], number, [*group, file]))
+    return [group for _, _, group in sorted(loads, key=lambda load: load[1]) if group]
 
 
 def longest_first(costs: list[float], workers: int) -> float:
@@ -149,28 +190,40 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, help="run each variant at this many seeds (runner's --seeds)")
     args = parser.parse_args()
     load = os.getloadavg()[0]
-    batches: dict[int, list[Batch]] = {1: [], args.jobs: []}
+    timed: dict[int, list[Batch]] = {1: [], args.jobs: []}
+    apart: list[list[Batch]] = []  # the files split into independent batches, run at once
     with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
         for _ in range(args.repeats):
-            for jobs, done in batches.items():
+            for jobs, done in timed.items():
                 done.append(batch(args.path, jobs, Path(tmp) / f"jobs{jobs}", args.seeds))
+                if jobs == 1 and not apart:
+                    groups = split(args.path, done[0].runs, args.jobs)
+                if jobs == 1:
+                    apart.append(batches(groups, 1, Path(tmp) / "apart", args.seeds))
     median = statistics.median
-    print(f"{args.path}: {len(batches[1][0].runs)} runs, {os.cpu_count()} cores, load {load:.1f} at the "
+    print(f"{args.path}: {len(timed[1][0].runs)} runs, {os.cpu_count()} cores, load {load:.1f} at the "
           f"start and {os.getloadavg()[0]:.1f} at the end; medians of {args.repeats}, s")  # fmt: skip
     print("  " + " " * 8 + " ".join(f"{head:>12}" for head in COLUMNS.values()))
-    for jobs, done in batches.items():
+    for jobs, done in timed.items():
         columns = " ".join(f"{median(getattr(b, name) for b in done):12.2f}" for name in COLUMNS)
         print(f"  jobs {jobs:<3}{columns}  (walls: {', '.join(f'{b.wall:.1f}' for b in done)})")
-    serial = batches[1]
-    speedup = median(b.wall for b in serial) / median(b.wall for b in batches[args.jobs])
-    paired = median(one.wall / many.wall for one, many in zip(serial, batches[args.jobs], strict=True))
+    serial = timed[1]
+    speedup = median(b.wall for b in serial) / median(b.wall for b in timed[args.jobs])
+    paired = median(one.wall / many.wall for one, many in zip(serial, timed[args.jobs], strict=True))
     print(f"  speed-up jobs {args.jobs} over jobs 1: {speedup:.2f}x (medians' ratio), {paired:.2f}x (median "
           f"of the {args.repeats} ratios of a jobs 1 batch to the jobs {args.jobs} next)")  # fmt: skip
     part, total = median(b.serial for b in serial), median(b.cpu for b in serial)
     before, loading = median(b.runs[0].cpu_before for b in serial), median(b.loading for b in serial)
     print(f"  jobs 1's serial part: {part:.2f} s of {total:.2f} s CPU (s = {part / total:.1%}), "
           f"{before:.2f} s before the first run ({loading:.2f} s loading the simulator)")  # fmt: skip
-    bounds = [b.bounds(p, args.jobs) for b, p in zip(serial, batches[args.jobs], strict=True)]
+    walls = [max(b.wall for b in each) for each in apart]
+    ceiling = median(b.wall for b in serial) / median(walls)
+    apart_paired = median(one.wall / wall for one, wall in zip(serial, walls, strict=True))
+    runs_cpu = median(sum(b.runs_cpu for b in each) for each in apart)
+    print(f"  {len(groups)} independent jobs 1 batches of the files split by CPU time, at once: {median(walls):.2f} s, "
+          f"{ceiling:.2f}x ({apart_paired:.2f}x paired; runs CPU {runs_cpu:.2f} s; walls: "
+          f"{', '.join(f'{wall:.1f}' for wall in walls)})")  # fmt: skip
+    bounds = [b.bounds(p, args.jobs) for b, p in zip(serial, timed[args.jobs], strict=True)]
     amdahl, balanced, overlapped, shared = (median(each) for each in zip(*bounds, strict=True))
     print(f"  bounds for jobs {args.jobs}: Amdahl's {amdahl:.2f}x; with the runs' imbalance {balanced:.2f}x; "
           f"with the simulator loaded beside the scenarios {overlapped:.2f}x; with the runs' CPU times "

@@ -3,8 +3,10 @@ while the batch's process reads the scenarios, that process never loads the simu
 itself, and the workers take the costliest jobs first. (How fast it is: benchmarks/bench_batch.py.)"""
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from test_signals import SCENARIO  # a short circle, named and timed by the test
@@ -114,3 +116,24 @@ def test_the_workers_preload_the_simulator_but_not_the_ekf(monkeypatch):
     probe = f"import sys, {module}; print(sorted({{'filterpy', 'scipy.stats'}} & set(sys.modules)))"
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
     assert done.stdout.strip() == "[]", done.stdout + done.stderr
+
+
+def test_a_worker_keeps_the_memory_a_run_frees_for_the_next_one(tmp_path):
+    """glibc handed a run's freed memory back to the kernel, so that each run in a worker faulted it
+    in again (7,400 page faults a run on the paper's circle, every run); kept, a worker's runs after
+    its first fault in a few pages. Page faults are counted by the kernel: no clock is involved."""
+    (tmp_path / "s.yaml").write_text(SCENARIO.format(name="again", duration=2))
+    faults = tmp_path / "faults"
+    work = "import sys; from runner.batch import preload; preload.WORK = 'fault_work:run_job'; " \
+           "from runner.cli import main; sys.exit(main())"  # fmt: skip
+    command = [sys.executable, "-c", work, str(tmp_path / "s.yaml"), "--seeds", "6", "--jobs", "2"]
+    env = {**os.environ, "FAULTS": str(faults), "PYTHONPATH": str(Path(__file__).parent)}
+    command += ["--no-video", "--no-figures", "--out", str(tmp_path / "out")]
+    done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr
+    runs: dict[str, list[int]] = {}
+    for line in faults.read_text().splitlines():
+        pid, count = line.split()
+        runs.setdefault(pid, []).append(int(count))
+    later = [count for counts in runs.values() for count in counts[1:]]
+    assert len(later) >= 3 and max(later) < 1000, runs
