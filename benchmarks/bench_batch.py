@@ -220,9 +220,9 @@ def main() -> None:
     ceiling = median(b.wall for b in serial) / median(walls)
     apart_paired = median(one.wall / wall for one, wall in zip(serial, walls, strict=True))
     runs_cpu = median(sum(b.runs_cpu for b in each) for each in apart)
-    print(f"  {len(groups)} independent jobs 1 batches of the files split by CPU time, at once: {median(walls):.2f} s, "
-          f"{ceiling:.2f}x ({apart_paired:.2f}x paired; runs CPU {runs_cpu:.2f} s; walls: "
-          f"{', '.join(f'{wall:.1f}' for wall in walls)})")  # fmt: skip
+    print(f"  {len(groups)} independent jobs 1 batches of the files split by CPU time, at once: "
+          f"{median(walls):.2f} s, {ceiling:.2f}x ({apart_paired:.2f}x paired; runs CPU {runs_cpu:.2f} s; "
+          f"walls: {', '.join(f'{wall:.1f}' for wall in walls)})")  # fmt: skip
     bounds = [b.bounds(p, args.jobs) for b, p in zip(serial, timed[args.jobs], strict=True)]
     amdahl, balanced, overlapped, shared = (median(each) for each in zip(*bounds, strict=True))
     print(f"  bounds for jobs {args.jobs}: Amdahl's {amdahl:.2f}x; with the runs' imbalance {balanced:.2f}x; "

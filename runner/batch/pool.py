@@ -10,7 +10,6 @@ not retried). Workers ignore Ctrl-C (the parent decides) and die with the parent
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import importlib
 import multiprocessing
 import os
@@ -25,10 +24,6 @@ from runner.lifetime import die_with
 
 #: How long a terminated worker may take to go before it is killed, s.
 TERMINATE_GRACE = 5.0
-#: glibc's mallopt parameters, and what a worker sets them to (`_keep_freed_memory`), bytes.
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
-_MMAP_THRESHOLD = 32 << 20
-_TRIM_THRESHOLD = 64 << 20
 
 
 @dataclass
@@ -50,7 +45,6 @@ def _serve(conn: Connection, work_name: str, batch_pid: int) -> None:
     `work_name` ("module:function") is imported only once the worker is bound to the batch's life.
     """
     die_with(batch_pid)
-    _keep_freed_memory()
     work = imported(work_name)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the forkserver ignores it (`signals.ignored_by_children`)
     while True:
@@ -61,19 +55,6 @@ def _serve(conn: Connection, work_name: str, batch_pid: int) -> None:
         if task is None:
             return
         conn.send(work(task))
-
-
-def _keep_freed_memory() -> None:
-    """Keep the memory a run frees for the next run, instead of handing it back to the kernel and
-    faulting it in again: glibc's malloc serves blocks over 128 KiB with mmap and trims the heap's top
-    past 128 KiB, and in a forked worker this went on run after run (on scenarios/ at --jobs 2, 329k
-    page faults and 0.9 s of kernel time in the runs, against 33k and 0.3 s in one process with
-    --jobs 1). Blocks up to 32 MiB come from the heap, and up to 64 MiB free at its top are kept: 69k
-    faults, 0.3 s. Elsewhere than glibc this does nothing."""
-    mallopt = getattr(ctypes.CDLL(None), "mallopt", None)
-    if mallopt is not None:
-        mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD)
-        mallopt(_M_TRIM_THRESHOLD, _TRIM_THRESHOLD)
 
 
 def run_pool(

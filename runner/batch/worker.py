@@ -10,6 +10,7 @@ forkserver imports it once (`runner.batch.pool.forkserver`), while this process 
 
 from __future__ import annotations
 
+import ctypes
 import time
 import traceback
 from pathlib import Path
@@ -20,14 +21,33 @@ from runner.errors import RobotModelError, RunnerError
 from runner.progress import bar
 from runner.render.ffmpeg import EncoderError
 
+#: glibc's mallopt parameters, and what `keep_freed_memory` sets them to, bytes.
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_MMAP_THRESHOLD = 32 << 20
+_TRIM_THRESHOLD = 64 << 20
+
 
 class ResultsNotWritten(RunnerError):
     """A run finished but its results folder could not be written."""
 
 
+def keep_freed_memory() -> None:
+    """Keep the memory a run frees for the next run in this process, instead of handing it back to the
+    kernel and faulting it in again. glibc's malloc serves blocks over 128 KiB with mmap and trims the
+    heap's top past 128 KiB; in a forked worker this went on run after run (on scenarios/ at --jobs 2,
+    329k page faults and 0.9 s of kernel time in the runs, against 33k and 0.3 s in one process at
+    --jobs 1). Blocks up to 32 MiB now come from the heap, and up to 64 MiB free at its top is kept:
+    65-69k faults, 0.3 s. Elsewhere than glibc this does nothing."""
+    mallopt = getattr(ctypes.CDLL(None), "mallopt", None)
+    if mallopt is not None:
+        mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD)
+        mallopt(_M_TRIM_THRESHOLD, _TRIM_THRESHOLD)
+
+
 def run_job(job: Job) -> JobResult:
     """Run one job (in a worker process), write its folder staged, and report; never raises for the run
     itself. The result's `out_dir` is the staging folder (`runner.results.commit` swaps it in)."""
+    keep_freed_memory()  # a worker runs job after job
     scenario = job.scenario
     start = time.perf_counter()
     try:
