@@ -12,6 +12,7 @@ noise from the same settings the sensors draw from.
 """
 
 import dataclasses
+import json
 import math
 from pathlib import Path
 
@@ -113,6 +114,16 @@ def test_circle_drift_ekf_is_consistent_over_30_runs(circle_drift_ekf):
     for sensor in ("fix", "gyro"):
         lo, hi = metrics[f"ensemble_{sensor}_nis_bounds"]
         assert lo <= metrics[f"ensemble_{sensor}_nis_mean"] <= hi, sensor
+
+
+def test_runs_that_end_before_they_settle_have_no_ensemble_nees_not_nan(circle_drift_ekf):
+    """Runs of 3 s (the settling time is 5 s): no tick to judge, so null in consistency.json, where
+    NaN would not be JSON at all (a browser's JSON.parse refuses it)."""
+    metrics = ensemble_metrics(ensemble([replay_run(circle_drift_ekf, seed, 3.0) for seed in (1, 2)]))
+    for kind in NEES_KINDS:
+        assert metrics[f"ensemble_{kind}_nees_in_95"] is None
+        assert metrics[f"ensemble_{kind}_nees_mean"] is None
+    json.loads(json.dumps(metrics), parse_constant=lambda name: pytest.fail(f"{name} in the JSON"))
 
 
 def test_an_overconfident_filter_fails_the_ensemble_test(circle_drift_ekf):

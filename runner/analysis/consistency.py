@@ -141,8 +141,9 @@ def ensemble_metrics(ens: Ensemble) -> dict:
     for kind in NEES_KINDS:
         lo, hi = ens.nees_bounds[kind]
         values = ens.nees[kind][s]
-        out[f"ensemble_{kind}_nees_in_95"] = float(np.mean((values >= lo) & (values <= hi)))
-        out[f"ensemble_{kind}_nees_mean"] = float(np.mean(values))
+        inside = float(np.mean((values >= lo) & (values <= hi))) if values.size else None
+        out[f"ensemble_{kind}_nees_in_95"] = inside  # None: the runs end before they settle
+        out[f"ensemble_{kind}_nees_mean"] = float(np.mean(values)) if values.size else None
         out[f"ensemble_{kind}_nees_bounds"] = [lo, hi]
     for sensor in NIS_SENSORS:
         mean = ens.nis_mean[sensor]

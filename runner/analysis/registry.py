@@ -247,7 +247,8 @@ _TABLE = (
         _OTHER,
         "ensemble",
         "share of ticks after the settling time whose ensemble-average pose NEES lies inside its 95 %"
-        " bounds for N runs",
+        " bounds for N runs; null when the runs end before the settling time",
+        "not applicable",
     ),
     (
         "ensemble_pose_nees_mean",
@@ -255,7 +256,9 @@ _TABLE = (
         "either",
         _OTHER,
         "ensemble",
-        "time average after the settling time of the ensemble-average pose NEES (3 if consistent)",
+        "time average after the settling time of the ensemble-average pose NEES (3 if consistent);"
+        " null when the runs end before the settling time",
+        "not applicable",
     ),
     (
         "ensemble_position_nees_in_95",
@@ -264,7 +267,8 @@ _TABLE = (
         _OTHER,
         "ensemble",
         "share of ticks after the settling time whose ensemble-average position NEES lies inside its 95 %"
-        " bounds for N runs",
+        " bounds for N runs; null when the runs end before the settling time",
+        "not applicable",
     ),
     (
         "ensemble_position_nees_mean",
@@ -272,7 +276,9 @@ _TABLE = (
         "either",
         _OTHER,
         "ensemble",
-        "time average after the settling time of the ensemble-average position NEES (2 if consistent)",
+        "time average after the settling time of the ensemble-average position NEES (2 if consistent);"
+        " null when the runs end before the settling time",
+        "not applicable",
     ),
     (
         "ensemble_heading_nees_in_95",
@@ -281,7 +287,8 @@ _TABLE = (
         _OTHER,
         "ensemble",
         "share of ticks after the settling time whose ensemble-average heading NEES lies inside its 95 %"
-        " bounds for N runs",
+        " bounds for N runs; null when the runs end before the settling time",
+        "not applicable",
     ),
     (
         "ensemble_heading_nees_mean",
@@ -289,7 +296,9 @@ _TABLE = (
         "either",
         _OTHER,
         "ensemble",
-        "time average after the settling time of the ensemble-average heading NEES (1 if consistent)",
+        "time average after the settling time of the ensemble-average heading NEES (1 if consistent);"
+        " null when the runs end before the settling time",
+        "not applicable",
     ),
     (
         "ensemble_fix_nis_mean",
