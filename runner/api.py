@@ -8,13 +8,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from runner.analysis.metrics import compute_metrics
+from runner.errors import RunnerError
 from runner.render.video import render_video
 from runner.results import simulated_time, write_results
 from runner.run_info import RunInfo
 from runner.scenario.load import load_scenario
-from runner.scenario.models import Scenario
+from runner.scenario.models import Packages, RobotSpec, Scenario
 from runner.scenario.urdf_check import spec_model
 from runner.sim import engine
+from runner.sim.rest import rest
 from runner.trace.record import Trace
 
 
@@ -42,7 +44,7 @@ class Result:
         overrides the video's render processes, `video_progress(done, total)` hears its frames.
         """
         info = RunInfo.measure(self.wall_time, simulated_time(self.trace, self.scenario.duration))
-        info.robots = {r.name: spec_model(r, self.scenario.packages).record() for r in self.scenario.robots}
+        info.robots = {r.name: _robot_record(r, self.scenario.packages) for r in self.scenario.robots}
         config = self.scenario.video
         if video_jobs is not None:
             config = config.model_copy(update={"jobs": video_jobs})
@@ -65,6 +67,17 @@ class Result:
 
         folder = Path(out_root) / self.scenario.name
         return write_results(folder, self.trace, self.metrics, info, media, staged=staged)
+
+
+def _robot_record(spec: RobotSpec, packages: Packages) -> dict:
+    """run.json's record of a robot's model, with `stance`: the warning `runner lint` gives when its
+    driven wheels carry too little of its weight (runner.sim.rest; measured once per model)."""
+    model = spec_model(spec, packages)
+    try:
+        stance = rest(model).warning()
+    except RunnerError:  # the run drove this model: what could not be measured stays unsaid
+        stance = None
+    return model.record() | ({"stance": stance} if stance else {})
 
 
 def run(scenario: Scenario | str | Path, progress: Callable[[float], None] | None = None) -> Result:

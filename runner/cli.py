@@ -646,12 +646,16 @@ def _calibrated_model(args):
 
 
 def _print_job(result) -> None:
-    """A finished job's line (stdout), then its video's framing note when it has one (stderr)."""
+    """A finished job's line (stdout), then what its run.json says the user should know (stderr): a
+    robot whose wheels carry too little of its weight, the video's framing note."""
     print(_job_line(result), flush=True)
     run_json = Path(result.out_dir or ".") / "run.json"
     if result.out_dir and run_json.is_file():
-        note = (json.loads(run_json.read_text(encoding="utf-8")).get("video") or {}).get("framing")
-        if note:
+        info = json.loads(run_json.read_text(encoding="utf-8"))
+        notes = [f"{robot}: {record['stance']}" for robot, record in (info.get("robots") or {}).items()
+                 if record.get("stance")]  # fmt: skip
+        notes += [note] if (note := (info.get("video") or {}).get("framing")) else []
+        for note in notes:
             print(f"{result.job_name}: {note}", file=sys.stderr, flush=True)
 
 

@@ -65,6 +65,25 @@ def test_lint_warns_at_the_robot_s_urdf_key_and_strict_lint_refuses_it(tmp_path,
     assert main(["lint", "--strict", str(bundled)]) == 0
 
 
+def test_a_run_says_it_too_on_stderr_and_in_run_json(tmp_path, write_yaml, capsys):
+    """`runner check` in CI may never lint: the run itself says why such a robot does not drive."""
+    import json
+
+    low = lowered_casters(tmp_path, 0.008)
+    path = "path: {type: circle, radius: 1.0, period: 20}\n"
+    scenario = write_yaml(f"name: low\nduration: 1\nrobot: {{urdf: {low}}}\n" + path)
+    out = tmp_path / "out"
+    assert main([str(scenario), "--jobs", "1", "--no-video", "--no-figures", "--out", str(out)]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if "weight" in line]
+    assert len(err) == 1 and err[0].startswith("low: robot: at rest the driven wheels carry ")
+    record = json.loads((out / "low" / "run.json").read_text())["robots"]["robot"]
+    assert record["stance"] == err[0].removeprefix("low: robot: ")
+    bundled = write_yaml("name: fine\nduration: 1\n" + path, "bundled.yaml")
+    assert main([str(bundled), "--jobs", "1", "--no-video", "--no-figures", "--out", str(out)]) == 0
+    assert "weight" not in capsys.readouterr().err
+    assert "stance" not in json.loads((out / "fine" / "run.json").read_text())["robots"]["robot"]
+
+
 def test_a_robot_that_touches_nothing_is_said_to_instead_of_listing_no_links():
     from runner.sim.rest import Rest
 

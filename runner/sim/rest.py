@@ -6,7 +6,8 @@ as low as the wheels (linorobot2's `2wd` as it ships) take the weight off the wh
 in place. What the solver does with four or more contacts is its own business, so the shares are
 measured, not derived from the geometry: the robot settles in a world of its own, its motors hold the
 wheels, and the contact forces are summed per link. A share of the weight too small for the wheels
-to grip is a warning at lint (`runner lint`), where the scenario is checked before any run.
+to grip is a warning at lint (at the robot's `urdf` key) and in every run (run.json's
+`robots.<name>.stance`, and a line on stderr).
 """
 
 from __future__ import annotations
