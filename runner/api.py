@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from runner.analysis.metrics import compute_metrics
-from runner.errors import RunnerError
 from runner.render.video import render_video
 from runner.results import simulated_time, write_results
 from runner.run_info import RunInfo
@@ -16,7 +15,7 @@ from runner.scenario.load import load_scenario
 from runner.scenario.models import Packages, RobotSpec, Scenario
 from runner.scenario.urdf_check import spec_model
 from runner.sim import engine
-from runner.sim.rest import rest
+from runner.sim.rest import stance_warning
 from runner.trace.record import Trace
 
 
@@ -73,10 +72,7 @@ def _robot_record(spec: RobotSpec, packages: Packages) -> dict:
     """run.json's record of a robot's model, with `stance`: the warning `runner lint` gives when its
     driven wheels carry too little of its weight (runner.sim.rest; measured once per model)."""
     model = spec_model(spec, packages)
-    try:
-        stance = rest(model).warning()
-    except RunnerError:  # the run drove this model: what could not be measured stays unsaid
-        stance = None
+    stance = stance_warning(model)
     return model.record() | ({"stance": stance} if stance else {})
 
 

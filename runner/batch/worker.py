@@ -11,6 +11,7 @@ forkserver imports it once (`runner.batch.pool.forkserver`), while this process 
 from __future__ import annotations
 
 import ctypes
+import functools
 import time
 import traceback
 from pathlib import Path
@@ -31,6 +32,7 @@ class ResultsNotWritten(RunnerError):
     """A run finished but its results folder could not be written."""
 
 
+@functools.cache  # once per process
 def keep_freed_memory() -> None:
     """Keep the memory a run frees for the next run in this process, instead of handing it back to the
     kernel and faulting it in again. glibc's malloc serves blocks over 128 KiB with mmap and trims the

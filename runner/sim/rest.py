@@ -59,12 +59,21 @@ def rest_warnings(scenario) -> list[tuple[tuple, str]]:
     out = []
     for i, spec in enumerate(scenario.robots):
         try:
-            found = rest(spec_model(spec, scenario.packages))
-        except (RobotProblem, RunnerError):
+            model = spec_model(spec, scenario.packages)
+        except RobotProblem:
             continue  # the robot check reports it as an error
-        if (warning := found.warning()) is not None:
+        if (warning := stance_warning(model)) is not None:
             out.append((("robots", i, "urdf"), warning))
     return out
+
+
+def stance_warning(model: RobotModel) -> str | None:
+    """The one-line warning when `model`'s driven wheels carry too little of its weight, else None
+    (also when it cannot be stood up at all: the robot check and the run report that)."""
+    try:
+        return rest(model).warning()
+    except RunnerError:
+        return None
 
 
 @functools.lru_cache(maxsize=32)  # a matrix's variants and a fleet's robots share their models
